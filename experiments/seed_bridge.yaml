@@ -1,0 +1,37 @@
+# Seed Task 2, section 2.3: the rigid car crossing the clamped-clamped bridge, 3 cosine modes.
+name: seed_bridge
+description: Seed car on the seed bridge, 3 cosine modes, no impulse (Figures 5-6).
+vehicle:
+  type: rigid_2dof
+  m: 2500.0      # kg
+  I: 320.0       # kg m^2
+  a: 4.5         # m
+  k1: 5.0e+5     # N/m
+  k2: 5.0e+5     # N/m
+  c1: 3600.0     # N s/m
+  c2: 3600.0     # N s/m
+  speed: 18.0    # m/s
+  x0: 0.0        # m, rear contact at the left support at t = 0
+  initial: {y1: 0.02, y1_dot: 0.6, y2: 0.05, y2_dot: -0.3}
+bridge:
+  L: 400.0       # m
+  rho: 800.0     # kg/m
+  EI: 7.0e+8     # N m^2
+  n_modes: 3
+  support: clamped-clamped
+  basis: cosine
+options:
+  convective_terms: false
+  gravity: false
+time:
+  output_dt: 0.01
+solver: cosim
+master:
+  algorithm: gauss-seidel
+  step: 1.0e-3
+  extrapolation: 1
+compare:
+  tolerance:
+    vehicle.y1: 1.0e-4
+    vehicle.y2: 1.0e-4
+    bridge.w_mid: 1.0e-3

@@ -1,0 +1,130 @@
+"""Top level of an experiment file.
+
+An experiment names a vehicle, optionally a bridge (without one the vehicle runs on a
+rigid road), options, events, a time span, the solver and its settings, and the outputs.
+Sections that a command does not use are ignored by it, but still validated.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, model_validator
+
+from .bridge import BridgeConfig, FlatRoadConfig, SineRoadConfig
+from .common import Finite, NonNegative, Positive, Strict
+from .vehicles import VehicleConfig
+
+RoadConfig = Annotated[SineRoadConfig | FlatRoadConfig, Field(discriminator="profile")]
+
+
+class Grid(Strict):
+    """A grid of values: ``num`` points from ``start`` to ``stop``."""
+
+    start: Positive
+    stop: Positive
+    num: int = Field(ge=1, le=10_000_000)
+    scale: Literal["linear", "log"] = "linear"
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.stop < self.start:
+            raise ValueError("stop must be >= start")
+        return self
+
+    def values(self):
+        import numpy as np
+
+        if self.scale == "log":
+            return np.geomspace(self.start, self.stop, self.num)
+        return np.linspace(self.start, self.stop, self.num)
+
+
+class FrequencyResponseConfig(Strict):
+    """Frequency-response grid: circular frequency or vehicle speed (one of them)."""
+
+    omega: Grid | None = Field(None, description="circular frequency grid [rad/s]")
+    speed: Grid | None = Field(None, description="vehicle speed grid [m/s]")
+    axes: Literal["linear", "log"] = "linear"
+
+    @model_validator(mode="after")
+    def _one(self):
+        if (self.omega is None) == (self.speed is None):
+            raise ValueError("give exactly one of 'omega' or 'speed'")
+        return self
+
+
+class OptionsConfig(Strict):
+    """Physics options; each off where the seed has it off."""
+
+    convective_terms: bool = Field(False, description="keep v dw/dx in the damper velocity")
+    gravity: bool = Field(False, description="vehicle weight as moving loads")
+
+
+class ImpulseConfig(Strict):
+    """An impulse on the vehicle at one contact."""
+
+    I0: Finite = Field(description="impulse [N s], upward positive on the vehicle")
+    contact: str = Field("front", description="contact the impulse acts at")
+    t: NonNegative | None = Field(None, description="time [s]; default: centre at mid-span")
+    x: Finite | None = Field(None, description="or: position of that contact [m]")
+
+    @model_validator(mode="after")
+    def _one(self):
+        if self.t is not None and self.x is not None:
+            raise ValueError("give at most one of 't' and 'x'")
+        return self
+
+
+class EventsConfig(Strict):
+    impulse: ImpulseConfig | None = None
+
+
+class TimeConfig(Strict):
+    """Time span and output grid."""
+
+    t_start: NonNegative = 0.0
+    t_end: Positive | None = Field(None, description="end time [s]; default (L - a)/v0")
+    output_dt: Positive = Field(0.01, description="output grid step [s]")
+
+
+class MonolithicConfig(Strict):
+    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "DOP853"
+    rtol: Positive = Field(1e-9, lt=1.0)
+    atol: Positive = Field(1e-12)
+
+
+class MasterConfig(Strict):
+    algorithm: str = "gauss-seidel"
+    step: Positive = Field(1e-3, description="communication step h [s]")
+    extrapolation: int = Field(1, ge=0, le=2, description="input extrapolation order")
+    iterations: int = Field(3, ge=1, le=100, description="max iterations (iterative scheme)")
+    iteration_tol: Positive = Field(1e-10, description="relative fixed-point tolerance")
+
+
+class CompareConfig(Strict):
+    """Tolerances for ``vbfmu compare``: max abs error relative to the channel's peak."""
+
+    tolerance: dict[str, Positive] = Field(default_factory=dict)
+
+
+class Experiment(Strict):
+    """A whole experiment file."""
+
+    name: str | None = None
+    description: str = ""
+    vehicle: VehicleConfig
+    bridge: BridgeConfig | None = None
+    road: RoadConfig | None = None
+    options: OptionsConfig = OptionsConfig()
+    events: EventsConfig = EventsConfig()
+    time: TimeConfig = TimeConfig()
+    frequency_response: FrequencyResponseConfig | None = None
+    solver: Literal["cosim", "monolithic"] = "cosim"
+    monolithic: MonolithicConfig = MonolithicConfig()
+    master: MasterConfig = MasterConfig()
+    compare: CompareConfig = CompareConfig()
+    output_channels: list[str] | None = Field(None, description="channel patterns to keep")
+
+    # filled in by the loader: where the experiment came from
+    source: str | None = Field(None, exclude=True)

@@ -1,0 +1,195 @@
+"""One result type for every solver: time-first named channels plus status and counters.
+
+``SimulationResult`` is what the monolithic solver and the co-simulation master both
+return, so "co-simulation vs monolithic" is ``a.compare(b)``. Files are written atomically
+(temporary file, then rename): a run that failed never leaves a file that looks complete.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+STATUSES = ("success", "partial", "failed")
+
+
+@dataclass
+class SimulationResult:
+    """Time histories of named channels.
+
+    Attributes
+    ----------
+    time : ndarray, shape (nt,)
+        Output times [s].
+    channels : dict[str, ndarray]
+        Channel name (``vehicle.y1``, ``bridge.w_mid``, ...) to values on ``time``, SI.
+    solver : str
+        ``"monolithic"`` or ``"cosim"`` (with the algorithm in ``info``).
+    status : str
+        ``"success"``, ``"partial"`` (stopped early: only ``time`` up to the stop is valid)
+        or ``"failed"``.
+    message : str
+        Human-readable outcome.
+    counters : dict
+        Solver counters (function evaluations, steps, doStep calls, ...).
+    info : dict
+        Anything else worth keeping in the summary (settings, wall time, peaks, DAF).
+    """
+
+    time: np.ndarray
+    channels: dict[str, np.ndarray]
+    solver: str
+    status: str = "success"
+    message: str = ""
+    counters: dict = field(default_factory=dict)
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+        self.time = np.asarray(self.time, dtype=float)
+        for k, v in self.channels.items():
+            v = np.asarray(v, dtype=float)
+            if v.shape != self.time.shape:
+                raise ValueError(f"channel {k!r} has shape {v.shape}, time has {self.time.shape}")
+            self.channels[k] = v
+
+    @property
+    def success(self) -> bool:
+        return self.status == "success"
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "time":
+            return self.time
+        return self.channels[name]
+
+    def names(self) -> list[str]:
+        return list(self.channels)
+
+    def to_structured(self) -> np.ndarray:
+        """NumPy structured array, ``time`` first, one field per channel."""
+        dtype = [("time", float)] + [(k, float) for k in self.channels]
+        out = np.empty(self.time.shape, dtype=dtype)
+        out["time"] = self.time
+        for k, v in self.channels.items():
+            out[k] = v
+        return out
+
+    def peaks(self) -> dict[str, float]:
+        """Peak absolute value of each channel."""
+        return {k: float(np.max(np.abs(v))) if v.size else 0.0 for k, v in self.channels.items()}
+
+    def compare(self, reference: SimulationResult, channels=None) -> dict[str, dict]:
+        """Errors of this result against ``reference`` on this result's time grid.
+
+        The reference is linearly interpolated onto ``self.time`` if the grids differ.
+
+        Returns
+        -------
+        dict
+            Per channel: ``max_abs`` [SI], ``rel_peak`` (max_abs / peak of the reference),
+            ``rel_l2`` (||e||_2 / ||ref||_2).
+        """
+        names = channels or [k for k in self.channels if k in reference.channels]
+        out = {}
+        for k in names:
+            ref = reference.channels[k]
+            if reference.time.shape != self.time.shape or not np.allclose(
+                reference.time, self.time, rtol=0, atol=1e-12
+            ):
+                ref = np.interp(self.time, reference.time, ref)
+            e = self.channels[k] - ref
+            peak = float(np.max(np.abs(ref))) if ref.size else 0.0
+            l2 = float(np.linalg.norm(ref))
+            out[k] = {
+                "max_abs": float(np.max(np.abs(e))) if e.size else 0.0,
+                "rel_peak": float(np.max(np.abs(e)) / peak) if peak > 0 else float("nan"),
+                "rel_l2": float(np.linalg.norm(e) / l2) if l2 > 0 else float("nan"),
+            }
+        return out
+
+    def summary(self) -> dict:
+        """JSON-serializable summary (no time histories)."""
+        return {
+            "solver": self.solver,
+            "status": self.status,
+            "message": self.message,
+            "n_samples": int(self.time.size),
+            "t_start": float(self.time[0]) if self.time.size else None,
+            "t_end": float(self.time[-1]) if self.time.size else None,
+            "counters": self.counters,
+            "peaks": self.peaks(),
+            **self.info,
+        }
+
+    def write(self, out_dir) -> tuple[Path, Path]:
+        """Write ``results.csv`` and ``summary.json`` into ``out_dir`` atomically."""
+        d = Path(out_dir)
+        d.mkdir(parents=True, exist_ok=True)
+        header = ",".join(["time", *self.channels])
+        data = np.column_stack([self.time, *self.channels.values()]) if self.channels else \
+            self.time[:, None]
+        csv_path = d / "results.csv"
+        with atomic_write(csv_path) as fh:
+            if self.status != "success":
+                fh.write(f"# status: {self.status}: {self.message}\n")
+            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.12e")
+        json_path = d / "summary.json"
+        write_json(json_path, self.summary())
+        return csv_path, json_path
+
+    @classmethod
+    def read_csv(cls, path, solver="unknown") -> SimulationResult:
+        """Read a ``results.csv`` written by :meth:`write`."""
+        lines = Path(path).read_text().splitlines()
+        status, message = "success", ""
+        while lines and lines[0].startswith("#"):
+            head = lines.pop(0)[1:].strip()
+            if head.startswith("status:"):
+                _, status, *rest = [s.strip() for s in head.split(":", 2)]
+                message = rest[0] if rest else ""
+        names = lines[0].split(",")
+        data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
+        return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(names[1:])},
+                   solver=solver, status=status, message=message)
+
+
+class atomic_write:
+    """Context manager writing text to ``path`` via a temporary file and a rename."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+
+    def __enter__(self):
+        fd, self._tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.")
+        self._fh = os.fdopen(fd, "w")
+        return self._fh
+
+    def __exit__(self, exc_type, exc, tb):
+        self._fh.close()
+        if exc_type is None:
+            os.replace(self._tmp, self.path)
+        else:
+            os.unlink(self._tmp)
+        return False
+
+
+def _jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer, np.bool_)):
+        return o.item()
+    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+
+
+def write_json(path, obj) -> Path:
+    """Write ``obj`` as indented JSON atomically (NumPy values converted)."""
+    with atomic_write(path) as fh:
+        json.dump(obj, fh, indent=2, default=_jsonable, allow_nan=True)
+        fh.write("\n")
+    return Path(path)
