@@ -11,6 +11,7 @@ import numpy as np
 
 from .errors import ConfigError
 from .physics.bridge import Bridge
+from .physics.road import RoadProfile
 from .physics.vehicle import LinearVehicle
 
 
@@ -51,6 +52,9 @@ class Scenario:
         Vehicle initial displacements [m or rad] and velocities.
     gravity, convective : bool
         Physics options.
+    road : RoadProfile or None
+        Profile under the contacts: on rigid ground, or on the bridge deck (added to the
+        deflection). ``None`` means flat.
     """
 
     exp: object
@@ -67,6 +71,7 @@ class Scenario:
     ud0: np.ndarray = None
     gravity: bool = False
     convective: bool = False
+    road: RoadProfile | None = None
 
     @property
     def name(self) -> str:
@@ -163,4 +168,5 @@ def build_scenario(exp) -> Scenario:
         t_start=t_start, t_end=t_end, t_out=_grid(t_start, t_end, exp.time.output_dt),
         impulse=impulse, events=sorted(events), u0=u0, ud0=ud0,
         gravity=exp.options.gravity, convective=exp.options.convective_terms,
+        road=exp.road.build() if exp.road is not None else None,
     )

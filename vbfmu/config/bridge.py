@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from .common import Finite, NonNegative, Positive, Strict
+from .common import NonNegative, Positive, Strict
 
 
 class BridgeConfig(Strict):
@@ -45,9 +45,18 @@ class SineRoadConfig(Strict):
             return self.wavelength / (2.0 * math.pi)
         return 10.0
 
+    def build(self):
+        from ..physics.road import SineRoad
+
+        return SineRoad(self.y0, self.length_scale())
+
 
 class FlatRoadConfig(Strict):
     """Flat rigid road."""
 
     profile: Literal["flat"]
-    y0: Finite = 0.0
+
+    def build(self):
+        from ..physics.road import FlatRoad
+
+        return FlatRoad()
