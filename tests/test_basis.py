@@ -42,3 +42,19 @@ def test_derivatives_by_finite_differences():
                                    rtol=1e-6, atol=1e-8)
         np.testing.assert_allclose(b.d2phi(x), (b.dphi(x + h) - b.dphi(x - h)) / (2 * h),
                                    rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("key", sorted(BASES))
+@pytest.mark.parametrize("n", [100, 400])
+def test_integrals_match_quadrature_high_order(key, n):
+    """High order: the closed forms (and a stable evaluation) hold up to several hundred
+    terms; the quadrature uses 6n points to resolve the fastest products."""
+    b = make_basis(*key, n, 37.0)
+    Mq, Kq = _quad(b, m=6 * n)
+    assert np.all(np.isfinite(Mq)) and np.all(np.isfinite(Kq))
+    dm = np.sqrt(np.abs(np.diag(Mq)))
+    dk = np.sqrt(np.abs(np.diag(Kq)))
+    np.testing.assert_allclose(b.mass_integrals() / np.outer(dm, dm), Mq / np.outer(dm, dm),
+                               rtol=0, atol=1e-10)
+    np.testing.assert_allclose(b.stiffness_integrals() / np.outer(dk, dk),
+                               Kq / np.outer(dk, dk), rtol=0, atol=1e-10)

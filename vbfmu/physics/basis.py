@@ -171,3 +171,119 @@ class SineBasis(Basis):
     def stiffness_integrals(self):
         b = np.pi * self.k / self.L
         return np.diag(b**4 * self.L / 2.0)
+
+
+# ---------------------------------------------------------------------------------------
+# exact Euler-Bernoulli eigenvalues
+# ---------------------------------------------------------------------------------------
+
+
+def beam_eigenvalues(support: str, n: int) -> np.ndarray:
+    """Dimensionless eigenvalues ``lambda_k = beta_k L`` of a uniform Euler-Bernoulli beam.
+
+    The natural circular frequencies are ``omega_k = lambda_k**2 sqrt(EI / (rho L**4))``.
+
+    * ``"simply-supported"``: ``lambda_k = k pi``;
+    * ``"clamped-clamped"``: roots of ``cos(lambda) cosh(lambda) = 1``
+      (4.7300407448627, 7.8532046240958, 10.9956078380017, ...), found by Newton's method
+      on ``cos(lambda) - sech(lambda)`` from ``(k + 1/2) pi``; exact to rounding for all k.
+
+    Parameters
+    ----------
+    support : str
+        ``"clamped-clamped"`` or ``"simply-supported"``.
+    n : int
+        Number of eigenvalues, n >= 1.
+    """
+    k = np.arange(1, int(n) + 1, dtype=float)
+    if support == "simply-supported":
+        return k * np.pi
+    if support != "clamped-clamped":
+        raise ValueError(f"unknown support {support!r}; known: {SUPPORTS}")
+    lam = (k + 0.5) * np.pi
+    for _ in range(50):
+        E = np.exp(-lam)
+        sech = 2.0 * E / (1.0 + E * E)
+        tanh = (1.0 - E * E) / (1.0 + E * E)
+        f = np.cos(lam) - sech
+        df = -np.sin(lam) + sech * tanh
+        step = f / df
+        lam = lam - step
+        if np.all(np.abs(step) <= 4e-16 * lam):
+            break
+    return lam
+
+
+def beam_natural_frequencies(support: str, n: int, L: float, rho: float, EI: float):
+    """Exact natural circular frequencies [rad/s] of a uniform Euler-Bernoulli beam.
+
+    Parameters
+    ----------
+    support : str
+        ``"clamped-clamped"`` or ``"simply-supported"``.
+    n : int
+        Number of frequencies.
+    L, rho, EI : float
+        Span [m], mass per length [kg/m], bending stiffness [N m^2].
+    """
+    lam = beam_eigenvalues(support, n)
+    return lam**2 * np.sqrt(EI / (rho * L**4))
+
+
+@register("simply-supported", "eigen")
+class SimplySupportedEigenBasis(SineBasis):
+    """Alias of :class:`SineBasis`: the simply-supported eigenfunctions ``sin(k pi x / L)``."""
+
+
+@register("clamped-clamped", "eigen")
+class ClampedEigenBasis(Basis):
+    """Exact clamped-clamped beam eigenfunctions (complete: symmetric *and* antisymmetric).
+
+    ::
+
+        phi_k(x) = cosh(b x) - cos(b x) - s_k (sinh(b x) - sin(b x)),   b = lambda_k / L
+        s_k = (cosh l - cos l) / (sinh l - sin l),   cos(l) cosh(l) = 1
+
+    The textbook form cancels catastrophically for large ``b x`` (cosh and sinh of 700
+    overflow); it is evaluated here in the equivalent, bounded form (E = exp(-l))::
+
+        phi_k = A e^{-b (L - x)} + B e^{-b x} - cos(b x) + s_k sin(b x)
+        A = (cos l - sin l - E) / D,  B = (1 + s_k) / 2,
+        s_k = (1 + E^2 - 2 E cos l) / D,  D = 1 - E^2 - 2 E sin l
+
+    which is accurate to rounding for any k (tested to n = 400). The functions are
+    orthogonal with the closed forms::
+
+        int phi_i phi_j dx   = L delta_ij
+        int phi_i'' phi_j''  = b_i^4 L delta_ij
+    """
+
+    def __init__(self, n: int, L: float):
+        super().__init__(n, L)
+        lam = beam_eigenvalues("clamped-clamped", self.n)
+        E = np.exp(-lam)
+        s, c = np.sin(lam), np.cos(lam)
+        D = 1.0 - E * E - 2.0 * E * s
+        self.lam = lam
+        self.beta = lam / self.L
+        self.sigma = (1.0 + E * E - 2.0 * E * c) / D
+        self.A = (c - s - E) / D
+        self.B = 0.5 * (1.0 + self.sigma)
+
+    def _eval(self, x):
+        b = self.beta
+        bx = np.outer(x, b)
+        e1 = np.exp(np.outer(x - self.L, b))  # e^{-b (L - x)}, <= 1 on the span
+        e2 = np.exp(-bx)
+        c, s = np.cos(bx), np.sin(bx)
+        Ae1, Be2, sg = self.A * e1, self.B * e2, self.sigma
+        phi = Ae1 + Be2 - c + sg * s
+        dphi = b * (Ae1 - Be2 + s + sg * c)
+        d2phi = b * b * (Ae1 + Be2 + c - sg * s)
+        return phi, dphi, d2phi
+
+    def mass_integrals(self):
+        return np.eye(self.n) * self.L
+
+    def stiffness_integrals(self):
+        return np.diag(self.beta**4 * self.L)
