@@ -11,11 +11,23 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from .bridge import BridgeConfig, FlatRoadConfig, SineRoadConfig
+from .bridge import (
+    BridgeConfig,
+    CsvRoadConfig,
+    FlatRoadConfig,
+    ISO8608RoadConfig,
+    RampRoadConfig,
+    SineRoadConfig,
+    StepRoadConfig,
+)
 from .common import Finite, NonNegative, Positive, Strict
 from .vehicles import VehicleConfig
 
-RoadConfig = Annotated[SineRoadConfig | FlatRoadConfig, Field(discriminator="profile")]
+RoadConfig = Annotated[
+    SineRoadConfig | FlatRoadConfig | StepRoadConfig | RampRoadConfig | CsvRoadConfig
+    | ISO8608RoadConfig,
+    Field(discriminator="profile"),
+]
 
 
 class Grid(Strict):

@@ -18,7 +18,9 @@ def _loc(loc) -> str:
             parts.append(f"[{p}]")
         else:
             # pydantic puts the discriminator tag of a union member in the location
-            if parts and p in ("rigid_2dof", "moving_force", "halfcar_5dof", "sine", "flat"):
+            if parts and p in ("rigid_2dof", "moving_force", "halfcar_5dof", "sine", "flat",
+                               "sprung_mass", "quarter_car", "linear", "step", "ramp",
+                               "csv", "iso8608"):
                 continue
             parts.append(("." if parts else "") + str(p))
     return "".join(parts)
@@ -52,7 +54,8 @@ def validate_experiment(data, source: str = "<experiment>") -> Experiment:
     if not isinstance(data, dict):
         raise ConfigError("top level must be a mapping of sections", source)
     try:
-        exp = Experiment.model_validate(data)
+        # base_dir: files an experiment names (a road profile CSV) are relative to it
+        exp = Experiment.model_validate(data, context={"base_dir": str(Path(source).parent)})
     except ValidationError as exc:
         err = exc.errors()[0]
         raise ConfigError(_message(err), source, _loc(err["loc"]) or None) from None

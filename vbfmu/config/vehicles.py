@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from .common import Finite, NonNegative, Positive, Strict
 
@@ -90,7 +90,117 @@ class HalfCar5DofConfig(VehicleBase):
         return halfcar_vehicle(self.params())
 
 
+class SprungMassConfig(VehicleBase):
+    """A single mass on one tire spring and damper (DOF z)."""
+
+    type: Literal["sprung_mass"]
+    m: Positive = Field(description="mass [kg]")
+    k: NonNegative = Field(description="spring stiffness [N/m]")
+    c: NonNegative = Field(0.0, description="damping [N s/m]")
+
+    def build(self):
+        from ..physics.vehicles_extra import sprung_mass
+
+        return sprung_mass(self.m, self.k, self.c)
+
+
+class QuarterCarConfig(VehicleBase):
+    """Quarter car: body (sprung) and wheel (unsprung) mass; DOFs zu (wheel), zs (body)."""
+
+    type: Literal["quarter_car"]
+    ms: Positive = Field(description="body (sprung) mass [kg]")
+    mu: Positive = Field(description="wheel (unsprung) mass [kg]")
+    ks: NonNegative = Field(description="suspension stiffness [N/m]")
+    cs: NonNegative = Field(description="suspension damping [N s/m]")
+    kt: NonNegative = Field(description="tire stiffness [N/m]")
+    ct: NonNegative = Field(0.0, description="tire damping [N s/m]")
+
+    def build(self):
+        from ..physics.vehicles_extra import quarter_car
+
+        return quarter_car(self.ms, self.mu, self.ks, self.cs, self.kt, self.ct)
+
+
+class LinearContactConfig(Strict):
+    """One contact of a ``linear`` vehicle: its tire joins DOF ``dof`` to the ground."""
+
+    name: str | None = Field(None, description="contact name (default c1, c2, ...)")
+    dof: int | str = Field(description="DOF the tire acts on: 0-based index or DOF name")
+    offset: Finite = Field(0.0, description="position ahead of the reference point [m]")
+    k: NonNegative = Field(description="tire stiffness [N/m]")
+    c: NonNegative = Field(0.0, description="tire damping [N s/m]")
+
+
+class LinearVehicleConfig(VehicleBase):
+    """Any linear vehicle: M, C, K (tires excluded) and its contacts."""
+
+    type: Literal["linear"]
+    dofs: list[str] | None = Field(None, description="DOF names (default q1, q2, ...)")
+    M: list[list[Finite]] = Field(description="mass matrix [kg, kg m^2], rows")
+    C: list[list[Finite]] = Field(description="damping matrix [N s/m], rows, tires excluded")
+    K: list[list[Finite]] = Field(description="stiffness matrix [N/m], rows, tires excluded")
+    gravity_load: list[Finite] | None = Field(
+        None, description="gravity force on each DOF [N], up + (default 0)")
+    contacts: list[LinearContactConfig] = Field(min_length=1, description="contacts")
+
+    @field_validator("M")
+    @classmethod
+    def _check_M(cls, v):
+        from ..physics.vehicles_extra import check_definite, check_square, check_symmetric
+
+        A = check_square(v, "M")
+        check_symmetric(A, "M")
+        check_definite(A, "M", strict=True)
+        return v
+
+    @field_validator("C", "K")
+    @classmethod
+    def _check_CK(cls, v, info: ValidationInfo):
+        from ..physics.vehicles_extra import check_definite, check_square, check_symmetric
+
+        M = info.data.get("M")
+        A = check_square(v, info.field_name, len(M) if M is not None else None)
+        check_symmetric(A, info.field_name)
+        check_definite(A, info.field_name, strict=False)
+        return v
+
+    @field_validator("dofs", "gravity_load")
+    @classmethod
+    def _check_len(cls, v, info: ValidationInfo):
+        M = info.data.get("M")
+        if v is not None and M is not None and len(v) != len(M):
+            raise ValueError(f"{info.field_name} needs {len(M)} entries (one per DOF), "
+                             f"got {len(v)}")
+        if info.field_name == "dofs" and v is not None and len(set(v)) != len(v):
+            raise ValueError(f"dofs names must be unique, got {v}")
+        return v
+
+    @field_validator("contacts")
+    @classmethod
+    def _check_contacts(cls, v, info: ValidationInfo):
+        from ..physics.vehicles_extra import resolve_dof
+
+        M = info.data.get("M")
+        if M is None:
+            return v
+        dofs = info.data.get("dofs") or [f"q{i + 1}" for i in range(len(M))]
+        for j, c in enumerate(v):
+            resolve_dof(c.dof, list(dofs), f"contacts[{j}].dof")
+        names = [c.name or f"c{j + 1}" for j, c in enumerate(v)]
+        if len(set(names)) != len(names):
+            raise ValueError(f"contact names must be unique, got {names}")
+        return v
+
+    def build(self):
+        from ..physics.vehicles_extra import linear
+
+        return linear(self.M, self.C, self.K, [c.model_dump() | {
+            "name": c.name or f"c{j + 1}"} for j, c in enumerate(self.contacts)],
+            dofs=self.dofs, gravity_load=self.gravity_load)
+
+
 VehicleConfig = Annotated[
-    Rigid2DofConfig | MovingForceConfig | HalfCar5DofConfig,
+    Rigid2DofConfig | MovingForceConfig | HalfCar5DofConfig | SprungMassConfig
+    | QuarterCarConfig | LinearVehicleConfig,
     Field(discriminator="type"),
 ]
