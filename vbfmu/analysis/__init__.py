@@ -1,0 +1,1 @@
+"""Analyses of simulation results (ride comfort, ...); may use scipy, unlike physics/."""
