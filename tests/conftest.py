@@ -1,0 +1,33 @@
+"""Shared pytest fixtures."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    """One folder for the FMUs of the whole session (the build cache reuses them)."""
+    return tmp_path_factory.mktemp("fmus")
+
+
+@pytest.fixture(scope="session")
+def seed_vehicle_fmu(fmu_dir):
+    """The seed experiment's scenario and its vehicle FMU: ``(scenario, Path)``."""
+    from fmu_helpers import seed_scenario
+
+    from vbfmu.fmu import ensure_vehicle_fmu
+
+    sc = seed_scenario()
+    return sc, ensure_vehicle_fmu(sc, fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def seed_fmus(fmu_dir):
+    """The seed scenario and its FMUs: ``(scenario, {"vehicle": Path, "bridge": Path})``."""
+    from fmu_helpers import seed_scenario
+
+    from vbfmu.fmu import ensure_fmus
+
+    sc = seed_scenario()
+    return sc, ensure_fmus(sc, fmu_dir)

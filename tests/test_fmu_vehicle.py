@@ -1,0 +1,70 @@
+"""The car FMU: FMI conformance and the free response against the closed form."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+pytestmark = pytest.mark.fmu
+
+
+def _damped(y0, v0, wn, zeta, t):
+    """Closed-form free response of y'' + 2 zeta wn y' + wn^2 y = 0 (underdamped)."""
+    wd = wn * np.sqrt(1.0 - zeta**2)
+    return np.exp(-zeta * wn * t) * (y0 * np.cos(wd * t)
+                                     + (v0 + zeta * wn * y0) / wd * np.sin(wd * t))
+
+
+def test_validates_and_declares_fmi_capabilities(seed_vehicle_fmu):
+    _, path = seed_vehicle_fmu
+    assert validate_fmu(str(path)) == []
+    md = read_model_description(str(path))
+    cs = md.coSimulation
+    assert cs.needsExecutionTool is False
+    assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate
+    assert md.defaultExperiment is not None
+    assert float(md.defaultExperiment.stepSize) == 1e-3
+
+
+def test_model_structure_dependencies(seed_vehicle_fmu):
+    _, path = seed_vehicle_fmu
+    md = read_model_description(str(path))
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+    assert deps["F_1"] == ["w_1", "wd_1"]
+    assert deps["F_2"] == ["w_2", "wd_2"]
+    assert deps["der_F_2"] == sorted(["w_1", "w_2", "wd_1", "wd_2", "der_w_2", "der_wd_2"])
+    for name in ("x_1", "x_2", "v_1", "v_2", "y1", "y2", "y1_dot", "y2_dot"):
+        assert deps[name] == [], name
+    assert {u.variable.name for u in md.initialUnknowns} == set(deps)
+    units = {v.name: v.unit for v in md.modelVariables}
+    assert units["F_1"] == "N" and units["impulse_2"] == "N.s" and units["k1"] == "N/m"
+
+
+def test_free_response_on_rigid_flat_ground_matches_closed_form(seed_vehicle_fmu):
+    """Symmetric car (k1 = k2, c1 = c2): heave and pitch decouple into two oscillators."""
+    from vbfmu.fmu import vehicle_start_values
+
+    sc, path = seed_vehicle_fmu
+    sv = vehicle_start_values(sc)
+    m, I, a, k, c = sv["m"], sv["I"], sv["a"], sv["k1"], sv["c1"]
+    assert sv["k2"] == k and sv["c2"] == c
+    res = simulate_fmu(str(path), start_time=0.0, stop_time=2.0, step_size=1e-2,
+                       output_interval=1e-2, start_values=sv,
+                       output=["y1", "y2", "F_1", "F_2", "x_2"])
+    t = res["time"]
+    # heave y_c = (y1 + y2)/2: m y_c'' + 2c y_c' + 2k y_c = 0
+    # pitch th = (y2 - y1)/a: I th'' + c a^2/2 th' + k a^2/2 th = 0
+    yc0, vc0 = (sv["y1_0"] + sv["y2_0"]) / 2, (sv["y1_dot_0"] + sv["y2_dot_0"]) / 2
+    th0, w0 = (sv["y2_0"] - sv["y1_0"]) / a, (sv["y2_dot_0"] - sv["y1_dot_0"]) / a
+    wh, wp = np.sqrt(2 * k / m), np.sqrt(k * a**2 / 2 / I)
+    yc = _damped(yc0, vc0, wh, 2 * c / (2 * m * wh), t)
+    th = _damped(th0, w0, wp, c * a**2 / 2 / (2 * I * wp), t)
+    y1, y2 = yc - a / 2 * th, yc + a / 2 * th
+    scale = np.abs(y1).max()
+    assert np.abs(res["y1"] - y1).max() < 1e-10 * scale
+    assert np.abs(res["y2"] - y2).max() < 1e-10 * scale
+    # contact position moves with the car; the rear contact force is the tire force
+    assert np.allclose(res["x_2"], sc.x_ref0 + a + sc.speed * t, rtol=0, atol=1e-9)
+    assert res["F_1"][0] == pytest.approx(-k * sv["y1_0"] - c * sv["y1_dot_0"], rel=1e-12)
