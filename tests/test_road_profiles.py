@@ -177,3 +177,12 @@ def test_road_profiles_from_yaml(tmp_path):
                 load_experiment(p)
             continue
         assert isinstance(load_experiment(p).road.build(), cls)
+
+
+def test_scenario_events_at_road_breakpoints(tmp_path):
+    from vbfmu.scenario import build_scenario
+
+    p = _exp(tmp_path, "profile: ramp\nheight: 0.05\nlength: 3.0\nx0: 5.0\n")
+    sc = build_scenario(load_experiment(p))
+    # the wheel (x0 = 0, 10 m/s) reaches the ramp's ends at 0.5 s and 0.8 s
+    assert np.allclose(sc.events, [0.5, 0.8])

@@ -46,8 +46,9 @@ class Scenario:
     impulse : Impulse or None
     events : list of float
         Times in (t_start, t_end) where the dynamics change: the impulse, a contact
-        entering or leaving the span. Solvers restart (or place a communication point)
-        exactly there.
+        entering or leaving the span, a contact reaching a road breakpoint (a jump or
+        kink of the profile). Solvers restart (or place a communication point) exactly
+        there.
     u0, ud0 : ndarray, shape (nv,)
         Vehicle initial displacements [m or rad] and velocities.
     gravity, convective : bool
@@ -156,6 +157,14 @@ def build_scenario(exp) -> Scenario:
                 if t_start < te < t_end and not np.isclose(te, t_start) \
                         and not np.isclose(te, t_end):
                     events.add(float(te))
+    road = exp.road.build() if exp.road is not None else None
+    if road is not None:  # a contact reaching a kink or jump of the road profile
+        for xb in road.breakpoints():
+            for o in offs:
+                te = (float(xb) - x_ref0 - o) / v
+                if t_start < te < t_end and not np.isclose(te, t_start) \
+                        and not np.isclose(te, t_end):
+                    events.add(float(te))
 
     u0 = np.zeros(vehicle.nv)
     ud0 = np.zeros(vehicle.nv)
@@ -168,5 +177,5 @@ def build_scenario(exp) -> Scenario:
         t_start=t_start, t_end=t_end, t_out=_grid(t_start, t_end, exp.time.output_dt),
         impulse=impulse, events=sorted(events), u0=u0, ud0=ud0,
         gravity=exp.options.gravity, convective=exp.options.convective_terms,
-        road=exp.road.build() if exp.road is not None else None,
+        road=road,
     )
