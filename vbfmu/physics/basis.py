@@ -107,6 +107,14 @@ class Basis:
         out = self._eval(np.atleast_1d(np.asarray(x, dtype=float)))
         return tuple(o[0] for o in out) if scalar else out
 
+    def rows(self, x: np.ndarray) -> np.ndarray:
+        """Fast path: ``phi`` only, for a 1-D array ``x`` [m], shape (len(x), n).
+
+        Subclasses may override it with a cheaper evaluation (the solvers call it in every
+        right-hand side evaluation).
+        """
+        return self._eval(x)[0]
+
     def _pick(self, x, i):
         scalar = np.ndim(x) == 0
         out = self._eval(np.atleast_1d(np.asarray(x, dtype=float)))[i]
@@ -141,6 +149,11 @@ class CosineBasis(Basis):
         c, s = np.cos(ax), np.sin(ax)
         return 1.0 - c, a * s, a * a * c
 
+    def rows(self, x):
+        if not hasattr(self, "_a"):
+            self._a = 2.0 * np.pi * self.k / self.L
+        return 1.0 - np.cos(np.multiply.outer(x, self._a))
+
     def mass_integrals(self):
         return self.L * (np.ones((self.n, self.n)) + 0.5 * np.eye(self.n))
 
@@ -164,6 +177,11 @@ class SineBasis(Basis):
         bx = np.outer(x, b)
         s, c = np.sin(bx), np.cos(bx)
         return s, b * c, -b * b * s
+
+    def rows(self, x):
+        if not hasattr(self, "_b"):
+            self._b = np.pi * self.k / self.L
+        return np.sin(np.multiply.outer(x, self._b))
 
     def mass_integrals(self):
         return np.eye(self.n) * self.L / 2.0
@@ -281,6 +299,12 @@ class ClampedEigenBasis(Basis):
         dphi = b * (Ae1 - Be2 + s + sg * c)
         d2phi = b * b * (Ae1 + Be2 + c - sg * s)
         return phi, dphi, d2phi
+
+    def rows(self, x):
+        b = self.beta
+        bx = np.multiply.outer(x, b)
+        return (self.A * np.exp(bx - self.lam) + self.B * np.exp(-bx) - np.cos(bx)
+                + self.sigma * np.sin(bx))
 
     def mass_integrals(self):
         return np.eye(self.n) * self.L

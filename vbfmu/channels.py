@@ -1,0 +1,93 @@
+"""Result channels from solver states: the one definition both solvers write.
+
+The monolithic solver and the co-simulation master both call :func:`make_channels` with
+the states they computed (the master with the values read from its FMUs), so the two
+``results.csv`` files have identical columns with identical meaning
+(docs/ARCHITECTURE.md, "Result channels").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .physics.coupled import CoupledModel
+
+
+def channel_names(scenario) -> list[str]:
+    """The channel names :func:`make_channels` produces for ``scenario``, in order."""
+    veh = scenario.vehicle
+    names = [f"vehicle.{d}" for d in veh.dofs] + [f"vehicle.{d}_dot" for d in veh.dofs]
+    if scenario.bridge is not None:
+        names += [f"bridge.q{i + 1}" for i in range(scenario.bridge.n)] + ["bridge.w_mid"]
+    for c in veh.contacts:
+        names += [f"contact.{c.name}.x", f"contact.{c.name}.w", f"contact.{c.name}.F"]
+    return names
+
+
+def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
+    """Named result channels from the states of a run.
+
+    Parameters
+    ----------
+    scenario : vbfmu.scenario.Scenario
+        The run (vehicle, bridge or None, speed, x_ref0, gravity, convective, road).
+    t : array_like, shape (nt,)
+        Output times [s].
+    q, qd : array_like, shape (nt, n)
+        Bridge assumed-mode coordinates [m] and their rates [m/s], in the bridge basis
+        (not modal) coordinates; ignored (may be ``None``) when ``scenario.bridge is None``.
+    u, ud : array_like, shape (nt, nv)
+        Vehicle DOFs [m or rad] and their rates, in ``scenario.vehicle.dofs`` order
+        (nv = 0 allowed: pass ``np.zeros((nt, 0))`` or ``None``).
+
+    Returns
+    -------
+    dict[str, ndarray]
+        In this order, each of shape (nt,):
+
+        * ``vehicle.<dof>`` for every DOF, then ``vehicle.<dof>_dot`` for every DOF;
+        * ``bridge.q1`` .. ``bridge.qN``, ``bridge.w_mid`` = w(L/2, t) [m] (with a bridge);
+        * per contact, by name: ``contact.<name>.x`` position [m], ``contact.<name>.w``
+          ground displacement under it [m] = bridge deflection (0 off the span) + road
+          profile, ``contact.<name>.F`` contact force [N], compression positive
+          (``preload + [gravity] weight - k (u_d - w) - c (u_d' - w')``, with ``w'``
+          including ``v dw/dx`` only when ``scenario.convective``, and always ``v r'``).
+    """
+    model = CoupledModel.from_scenario(scenario)
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    nt = t.size
+    n, nv, nc = model.n, model.nv, model.nc
+    u = np.zeros((nt, 0)) if u is None else np.asarray(u, dtype=float).reshape(nt, nv)
+    ud = np.zeros((nt, 0)) if ud is None else np.asarray(ud, dtype=float).reshape(nt, nv)
+    out: dict[str, np.ndarray] = {}
+    dofs = scenario.vehicle.dofs
+    for i, d in enumerate(dofs):
+        out[f"vehicle.{d}"] = u[:, i].copy()
+    for i, d in enumerate(dofs):
+        out[f"vehicle.{d}_dot"] = ud[:, i].copy()
+
+    x = model.x_ref0 + model.offsets[None, :] + model.v * t[:, None]  # (nt, nc)
+    r, rd = model.road_motion(x.ravel())
+    g = r.reshape(nt, nc).copy()
+    gd = rd.reshape(nt, nc).copy()
+    if n:
+        q = np.asarray(q, dtype=float).reshape(nt, n)
+        qd = np.asarray(qd, dtype=float).reshape(nt, n)
+        for i in range(n):
+            out[f"bridge.q{i + 1}"] = q[:, i].copy()
+        L = scenario.bridge.params.L
+        out["bridge.w_mid"] = q @ scenario.bridge.basis.phi(0.5 * L)
+        for j in range(nc):
+            Phi, dPhi = model.rows(x[:, j])
+            g[:, j] += np.einsum("ti,ti->t", Phi, q)
+            gd[:, j] += np.einsum("ti,ti->t", Phi, qd)
+            if model.convective:
+                gd[:, j] += model.v * np.einsum("ti,ti->t", dPhi, q)
+    Su = u @ model.S.T if nv else np.zeros((nt, nc))
+    Sud = ud @ model.S.T if nv else np.zeros((nt, nc))
+    F = model.P[None, :] - model.k * (Su - g) - model.c * (Sud - gd)
+    for j, c in enumerate(scenario.vehicle.contacts):
+        out[f"contact.{c.name}.x"] = x[:, j].copy()
+        out[f"contact.{c.name}.w"] = g[:, j].copy()
+        out[f"contact.{c.name}.F"] = F[:, j].copy()
+    return out

@@ -1,0 +1,354 @@
+"""The coupled vehicle-bridge system (seed Task 2, eqs. 46-62, generalized), numpy only.
+
+Coordinates ``q_a = [q_1 .. q_n, u_1 .. u_nv]``: the bridge's assumed-mode coordinates and
+the vehicle DOFs. With contact j at ``x_j(t) = x_ref0 + offset_j + v t`` on the span, its
+tire (spring k_j, damper c_j, on vehicle DOF d_j) acts between ``u_dj`` and the ground::
+
+    g_j   = phi(x_j) q + r(x_j)                                 (deflection + road)
+    g_j'  = phi(x_j) q' + [convective] v phi'(x_j) q + v r'(x_j)
+    F_j   = P_j - k_j (u_dj - g_j) - c_j (u_dj' - g_j')         (compression positive)
+
+``P_j = preload_j + [gravity] weight_j``. Off the span the contact rides on rigid ground
+(``phi = 0`` there). The equations of motion are
+
+    M_a q_a'' + C_a(t) q_a' + K_a(t) q_a = Q_a(t)
+
+    M_a = diag(M_b, M_v)
+    K_a = [[K_b + sum k phi^T phi + [conv] sum c v phi^T phi',  -sum k phi^T e_j^T],
+           [-sum k e_j phi - [conv] sum c v e_j phi',           K_v + sum k e_j e_j^T]]
+    C_a = [[C_b + sum c phi^T phi,   -sum c phi^T e_j^T],
+           [-sum c e_j phi,           C_v + sum c e_j e_j^T]]
+    Q_a = [-sum phi^T (P_j + k_j r_j + c_j v r_j'),  sum e_j (k_j r_j + c_j v r_j')]
+
+where ``e_j`` is the unit vector of DOF d_j (zero for a pure moving force). For the seed
+(two contacts, no road, no gravity, no convective term) this is eqs. (51), (56), (60).
+
+:func:`assemble` builds these dense matrices (for analyses, tests and the benchmark's
+baseline). :class:`ModalSystem` is the fast form used by the monolithic solver: the bridge
+in its own mass-normalized modal coordinates ``q = V eta`` (``V^T M_b V = I``,
+``V^T K_b V = diag(omega^2)``, bridge damping ``diag(2 zeta omega)``), each contact a
+rank-one term evaluated as a row ``psi_j = phi(x_j) V``: no n x n matrix is formed or
+factored per evaluation, M_v is inverted once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .bridge import Bridge, generalized_eigh
+from .road import RoadProfile
+from .vehicle import LinearVehicle
+
+
+class CoupledModel:
+    """The data of a coupled run that every solver shares.
+
+    Parameters
+    ----------
+    vehicle : LinearVehicle
+    bridge : Bridge or None
+        ``None``: the vehicle runs on rigid ground.
+    speed : float
+        Vehicle speed v [m/s].
+    x_ref0 : float
+        Vehicle reference point at t = 0 [m].
+    gravity : bool
+        Vehicle weight as moving loads on the bridge.
+    convective : bool
+        Keep ``v dw/dx`` in the tire damper's relative velocity.
+    road : RoadProfile or None
+        Road profile under the contacts (on the deck or on rigid ground).
+    """
+
+    def __init__(self, vehicle: LinearVehicle, bridge: Bridge | None, speed: float,
+                 x_ref0: float = 0.0, gravity: bool = False, convective: bool = False,
+                 road: RoadProfile | None = None):
+        self.vehicle = vehicle
+        self.bridge = bridge
+        self.v = float(speed)
+        self.x_ref0 = float(x_ref0)
+        self.gravity = bool(gravity)
+        self.convective = bool(convective)
+        self.road = road
+        self.n = bridge.n if bridge is not None else 0
+        self.nv = vehicle.nv
+        self.nc = vehicle.nc
+        self.offsets = vehicle.offsets
+        self.k = vehicle.k_tire
+        self.c = vehicle.c_tire
+        self.S = vehicle.contact_selector()
+        self.P = vehicle.preloads() + (vehicle.static_weights() if gravity else 0.0)
+
+    @classmethod
+    def from_scenario(cls, scenario) -> CoupledModel:
+        """Build from a :class:`vbfmu.scenario.Scenario` (duck-typed: no import)."""
+        return cls(scenario.vehicle, scenario.bridge, scenario.speed, scenario.x_ref0,
+                   scenario.gravity, scenario.convective, scenario.road)
+
+    # -- contacts ------------------------------------------------------------------------
+    def positions(self, t: float) -> np.ndarray:
+        """Contact positions x_j(t) [m], shape (nc,)."""
+        return self.x_ref0 + self.offsets + self.v * t
+
+    def rows(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """``phi(x_j)`` and ``phi'(x_j)`` rows [-], [1/m], zero off the span, (nc, n)."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if self.bridge is None:
+            z = np.zeros((x.size, 0))
+            return z, z
+        from .contact import contact_rows
+
+        return contact_rows(self.bridge.basis, x)
+
+    def road_motion(self, x) -> tuple[np.ndarray, np.ndarray]:
+        """Road elevation r(x_j) [m] and the velocity v r'(x_j) [m/s] it imposes."""
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if self.road is None:
+            return np.zeros_like(x), np.zeros_like(x)
+        r, rd = self.road.motion(x, self.v)
+        return np.asarray(r, dtype=float), np.asarray(rd, dtype=float)
+
+    def ground(self, t, q, qd):
+        """Ground displacement g_j [m] and the velocity g_j' [m/s] the tire damper sees.
+
+        ``q``, ``qd`` are bridge basis coordinates, shape (n,) (ignored without a bridge).
+        """
+        x = self.positions(t)
+        Phi, dPhi = self.rows(x)
+        r, rd = self.road_motion(x)
+        if self.n:
+            g = Phi @ q + r
+            gd = Phi @ qd + rd
+            if self.convective:
+                gd = gd + self.v * (dPhi @ q)
+        else:
+            g, gd = r, rd
+        return g, gd
+
+    def contact_forces(self, t, q, qd, u, ud) -> np.ndarray:
+        """Contact forces F_j [N], compression positive, shape (nc,)."""
+        g, gd = self.ground(t, q, qd)
+        Su = self.S @ np.asarray(u, dtype=float) if self.nv else np.zeros(self.nc)
+        Sud = self.S @ np.asarray(ud, dtype=float) if self.nv else np.zeros(self.nc)
+        return self.P - self.k * (Su - g) - self.c * (Sud - gd)
+
+    # -- dense matrices ------------------------------------------------------------------
+    def mass_matrix(self) -> np.ndarray:
+        """Constant M_a = diag(M_b, M_v) [kg], shape (n + nv, n + nv)."""
+        N = self.n + self.nv
+        M = np.zeros((N, N))
+        if self.n:
+            M[: self.n, : self.n] = self.bridge.M
+        M[self.n :, self.n :] = self.vehicle.M
+        return M
+
+    def assemble(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Dense ``(M_a, C_a(t), K_a(t), Q_a(t))`` at time ``t`` [s] (see module docstring)."""
+        n, nv = self.n, self.nv
+        N = n + nv
+        M = self.mass_matrix()
+        C = np.zeros((N, N))
+        K = np.zeros((N, N))
+        Q = np.zeros(N)
+        if n:
+            C[:n, :n] = self.bridge.C
+            K[:n, :n] = self.bridge.K
+        C[n:, n:] = self.vehicle.C
+        K[n:, n:] = self.vehicle.K
+        x = self.positions(t)
+        Phi, dPhi = self.rows(x)
+        r, rd = self.road_motion(x)
+        for j in range(self.nc):
+            kj, cj = self.k[j], self.c[j]
+            e = self.S[j]
+            phi, dphi = Phi[j], dPhi[j]
+            fr = kj * r[j] + cj * rd[j]  # road forcing through the tire
+            if n:
+                K[:n, :n] += kj * np.outer(phi, phi)
+                C[:n, :n] += cj * np.outer(phi, phi)
+                K[:n, n:] -= kj * np.outer(phi, e)
+                C[:n, n:] -= cj * np.outer(phi, e)
+                K[n:, :n] -= kj * np.outer(e, phi)
+                C[n:, :n] -= cj * np.outer(e, phi)
+                if self.convective:
+                    K[:n, :n] += cj * self.v * np.outer(phi, dphi)
+                    K[n:, :n] -= cj * self.v * np.outer(e, dphi)
+                Q[:n] -= phi * (self.P[j] + fr)
+            K[n:, n:] += kj * np.outer(e, e)
+            C[n:, n:] += cj * np.outer(e, e)
+            Q[n:] += e * fr
+        return M, C, K, Q
+
+    def impulse_load(self, contact: int, I0: float) -> np.ndarray:
+        """Generalized impulse Q [N s] on q_a of ``I0`` at vehicle contact ``contact``.
+
+        The velocity jump is ``dq_a' = M_a^-1 Q`` (only vehicle DOFs move: M_a is block
+        diagonal).
+        """
+        Q = np.zeros(self.n + self.nv)
+        Q[self.n :] = self.S[contact] * float(I0)
+        return Q
+
+
+class ModalSystem:
+    """Fast first-order form of the coupled equations in the bridge's modal coordinates.
+
+    State ``z = [eta (n), eta' (n), u (nv), u' (nv)]`` with ``q = V eta``. For a basis whose
+    M_b and K_b are diagonal (``sine``, ``eigen``), V is a diagonal scaling and every
+    evaluation is O(n nc); otherwise (``cosine``) V is a dense n x n matrix from one
+    generalized eigen-decomposition and each contact row costs O(n^2).
+
+    Parameters
+    ----------
+    model : CoupledModel
+    """
+
+    def __init__(self, model: CoupledModel):
+        self.model = m = model
+        n, nv = m.n, m.nv
+        self.n, self.nv = n, nv
+        self.N = n + nv
+        if n:
+            Mb, Kb = m.bridge.M, m.bridge.K
+            diag = (np.count_nonzero(Mb - np.diag(np.diag(Mb))) == 0
+                    and np.count_nonzero(Kb - np.diag(np.diag(Kb))) == 0)
+            if diag:
+                self.vdiag = 1.0 / np.sqrt(np.diag(Mb))
+                self.V = np.diag(self.vdiag)
+                omega2 = np.diag(Kb) / np.diag(Mb)
+            else:
+                self.vdiag = None
+                lam, self.V = generalized_eigh(Kb, Mb)
+                omega2 = lam
+            self.omega2 = np.clip(omega2, 0.0, None)
+            self.two_zeta_omega = 2.0 * m.bridge.params.zeta * np.sqrt(self.omega2)
+            self.basis = m.bridge.basis
+        else:
+            self.vdiag, self.V = None, np.zeros((0, 0))
+            self.omega2 = self.two_zeta_omega = np.zeros(0)
+            self.basis = None
+        if nv:
+            Minv = np.linalg.inv(m.vehicle.M)
+            self.Minv = Minv
+            # u'' = Av [u; u'] + M_v^-1 S^T F_dyn
+            self.Av = np.hstack([-Minv @ m.vehicle.K, -Minv @ m.vehicle.C])
+            self.MinvST = Minv @ m.S.T
+            # tire part of F_dyn from the vehicle side: -[k S, c S] [u; u']
+            self.Hv = np.hstack([m.k[:, None] * m.S, m.c[:, None] * m.S])
+        else:
+            self.Minv = self.Av = np.zeros((0, 0))
+            self.MinvST = np.zeros((0, m.nc))
+            self.Hv = np.zeros((m.nc, 0))
+
+    # -- coordinates ---------------------------------------------------------------------
+    def to_modal(self, q) -> np.ndarray:
+        """eta from bridge basis coordinates q (last axis n)."""
+        q = np.asarray(q, dtype=float)
+        if self.vdiag is not None:
+            return q / self.vdiag
+        # V^T M_b V = I  =>  eta = V^T M_b q
+        return q @ (self.model.bridge.M @ self.V)
+
+    def from_modal(self, eta) -> np.ndarray:
+        """Bridge basis coordinates q = V eta (last axis n)."""
+        eta = np.asarray(eta, dtype=float)
+        if self.vdiag is not None:
+            return eta * self.vdiag
+        return eta @ self.V.T
+
+    def state(self, q, qd, u, ud) -> np.ndarray:
+        """First-order state z from basis coordinates and vehicle DOFs."""
+        return np.concatenate([self.to_modal(q), self.to_modal(qd), np.asarray(u, float),
+                               np.asarray(ud, float)])
+
+    def split(self, z):
+        """``(q, qd, u, ud)`` in basis coordinates from states z (last axis 2N)."""
+        z = np.asarray(z, dtype=float)
+        n, nv = self.n, self.nv
+        return (self.from_modal(z[..., :n]), self.from_modal(z[..., n:2 * n]),
+                z[..., 2 * n:2 * n + nv], z[..., 2 * n + nv:])
+
+    def impulse_jump(self, contact: int, I0: float) -> np.ndarray:
+        """State jump dz of an impulse ``I0`` [N s] at ``contact``: dq_a' = M_a^-1 Q."""
+        dz = np.zeros(2 * self.N)
+        if self.nv:
+            dz[2 * self.n + self.nv:] = self.Minv @ (self.model.S[contact] * float(I0))
+        return dz
+
+    # -- right-hand side ----------------------------------------------------------------
+    def rhs_factory(self, on_span):
+        """The right-hand side ``f(t, z)`` for a stretch of time in which the set of contacts
+        on the span does not change (the solver restarts where it does).
+
+        Parameters
+        ----------
+        on_span : array of bool, shape (nc,)
+            Which contacts are on the span throughout the stretch.
+        """
+        m = self.model
+        n, nv = self.n, self.nv
+        n2 = 2 * n
+        nc = m.nc
+        on_mask = np.asarray(on_span, bool) if n else np.zeros(nc, bool)
+        on = np.flatnonzero(on_mask)
+        all_on = on.size == nc
+        x0 = m.x_ref0 + m.offsets
+        x0on = x0[on]
+        v = m.v
+        k, c = m.k, m.c
+        kon, con = k[on], c[on]
+        Pon = m.P[on]
+        road = m.road
+        conv = m.convective and on.size > 0
+        w2 = self.omega2
+        tzw = self.two_zeta_omega if np.any(self.two_zeta_omega) else None
+        Av, MinvST, Hv = self.Av, self.MinvST, self.Hv
+        vdiag, V = self.vdiag, self.V
+        basis = self.basis
+        zeros_nc = np.zeros(nc)
+        cv = c * v
+
+        def psi_rows(t):
+            phi = basis.rows(x0on + v * t)
+            return phi * vdiag if vdiag is not None else phi @ V
+
+        def dpsi_rows(t):
+            _, dphi, _ = basis._eval(x0on + v * t)
+            return dphi * vdiag if vdiag is not None else dphi @ V
+
+        def f(t, z):
+            out = np.empty_like(z)
+            eta, etad, zv = z[:n], z[n:n2], z[n2:]
+            # dynamic contact force F_dyn = -k (u_d - g) - c (u_d' - g')
+            if nv:
+                Fdyn = -(Hv @ zv)
+            else:
+                Fdyn = zeros_nc.copy()
+            if road is not None:
+                x = x0 + v * t
+                Fdyn += k * road.elevation(x) + cv * road.slope(x)
+            if on.size:
+                psi = psi_rows(t)
+                fb = kon * (psi @ eta) + con * (psi @ etad)
+                if conv:
+                    fb += con * v * (dpsi_rows(t) @ eta)
+                if all_on:
+                    Fdyn += fb
+                    Ftot = Pon + Fdyn
+                else:
+                    Fdyn[on] += fb
+                    Ftot = Pon + Fdyn[on]
+            out[:n] = etad
+            if n:
+                acc = -w2 * eta
+                if tzw is not None:
+                    acc -= tzw * etad
+                if on.size:
+                    acc -= Ftot @ psi
+                out[n:n2] = acc
+            if nv:
+                out[n2:n2 + nv] = zv[nv:]
+                out[n2 + nv:] = Av @ zv + MinvST @ Fdyn
+            return out
+
+        return f
