@@ -73,6 +73,9 @@ class VbfmuSlave(Fmi2Slave):
 
     #: names of internal attributes saved with the FMU state (besides _p, _in, _t)
     state_attrs: tuple = ()
+    #: False: no output depends directly on an input; outputs are then computed at the end
+    #: of a step (and of initialization) and setting an input does not change them
+    feedthrough: bool = True
 
     def __init__(self, structure: dict | None = None, **kwargs):
         super().__init__(**kwargs)
@@ -135,7 +138,8 @@ class VbfmuSlave(Fmi2Slave):
 
         def set_(v, i=i):
             self._in[i] = v
-            self._dirty = True
+            if self.feedthrough or not self._initialized:
+                self._dirty = True
 
         self.register_variable(Real(name, causality=Fmi2Causality.input,
                                     variability=Fmi2Variability.continuous,
@@ -215,6 +219,8 @@ class VbfmuSlave(Fmi2Slave):
         self._init_state()
         self._initialized = True
         self._dirty = True
+        if not self.feedthrough:
+            self._refresh()
 
     def _ensure_setup(self):
         """Run :meth:`_setup` unless it already ran for the current parameter values."""
@@ -245,12 +251,15 @@ class VbfmuSlave(Fmi2Slave):
             return False
         self._t = float(current_time) + float(step_size)
         self._dirty = True
+        if not self.feedthrough:
+            self._refresh()
         return True
 
     # -- FMU state ------------------------------------------------------------------------
     def _get_fmu_state(self) -> dict:
         state = {"_t": self._t, "_p": dict(self._p), "_in": self._in.copy(),
-                 "_initialized": self._initialized}
+                 "_initialized": self._initialized, "_out": dict(self._out),
+                 "_dirty": self._dirty}
         for name in self.state_attrs:
             v = getattr(self, name)
             state[name] = v.copy() if isinstance(v, np.ndarray) else v
@@ -266,7 +275,8 @@ class VbfmuSlave(Fmi2Slave):
         for name in self.state_attrs:
             v = state[name]
             setattr(self, name, v.copy() if isinstance(v, np.ndarray) else v)
-        self._dirty = True
+        self._out = dict(state["_out"])
+        self._dirty = bool(state["_dirty"])
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict) -> bytes:
