@@ -35,6 +35,12 @@ class SineRoadConfig(Strict):
     Lr: Positive | None = Field(None, description="length scale: r = y0 sin(x / Lr) [m]")
     wavelength: Positive | None = Field(None, description="wavelength = 2 pi Lr [m]")
 
+    @model_validator(mode="after")
+    def _one_length(self):
+        if self.Lr is not None and self.wavelength is not None:
+            raise ValueError("give at most one of 'Lr' and 'wavelength'")
+        return self
+
     def length_scale(self) -> float:
         """``Lr`` [m], from ``Lr`` or ``wavelength``."""
         import math

@@ -31,15 +31,25 @@ RoadConfig = Annotated[
 
 
 class Grid(Strict):
-    """A grid of values: ``num`` points from ``start`` to ``stop``."""
+    """A grid of values: ``num`` points from ``start`` to ``stop``, or the ``points`` given
+    directly (at least one, all > 0)."""
 
-    start: Positive
-    stop: Positive
-    num: int = Field(ge=1, le=10_000_000)
+    start: Positive | None = None
+    stop: Positive | None = None
+    num: int | None = Field(None, ge=1, le=10_000_000)
     scale: Literal["linear", "log"] = "linear"
+    points: list[Positive] | None = Field(None, min_length=1, max_length=10_000_000,
+                                          description="the grid values given directly")
 
     @model_validator(mode="after")
     def _ordered(self):
+        ranged = (self.start, self.stop, self.num)
+        if self.points is not None:
+            if any(v is not None for v in ranged):
+                raise ValueError("give either 'points' or 'start', 'stop', 'num', not both")
+            return self
+        if any(v is None for v in ranged):
+            raise ValueError("give 'start', 'stop' and 'num' (or 'points')")
         if self.stop < self.start:
             raise ValueError("stop must be >= start")
         return self
@@ -47,6 +57,8 @@ class Grid(Strict):
     def values(self):
         import numpy as np
 
+        if self.points is not None:
+            return np.asarray(self.points, dtype=float)
         if self.scale == "log":
             return np.geomspace(self.start, self.stop, self.num)
         return np.linspace(self.start, self.stop, self.num)
