@@ -95,6 +95,13 @@ class VbfmuBridge(VbfmuSlave):
     # -- physics ------------------------------------------------------------------------
     def _setup(self):
         p = self._p
+        for name, what in (("L", "span [m]"), ("rho", "mass per unit length [kg/m]"),
+                           ("EI", "bending stiffness [N m2]")):
+            if not p[name] > 0:
+                raise ValueError(f"parameter {name} = {p[name]:g} must be > 0 ({what})")
+        if not 0.0 <= p["zeta"] < 1.0:
+            raise ValueError(f"parameter zeta = {p['zeta']:g} must be in [0, 1) "
+                             "(modal damping ratio)")
         br = Bridge(BridgeParams(L=p["L"], rho=p["rho"], EI=p["EI"], n=self.n,
                                  support=self.support, basis=self.basis_name, zeta=p["zeta"]))
         lam, V = generalized_eigh(br.K, br.M)

@@ -205,7 +205,15 @@ class VbfmuSlave(Fmi2Slave):
         self._dirty = True
 
     def _fail(self, msg: str, exc=ValueError):
+        """Log ``msg`` as an error and raise (the FMI call then fails).
+
+        pythonfmu 0.7.0 releases its references to the class, the instance and the log
+        queue both when it catches the exception and again when the instance is freed;
+        one extra reference to each keeps the host's interpreter intact.
+        """
         self.log(msg, Fmi2Status.error)
+        for obj in (type(self), self, self.log_queue):
+            ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
         raise exc(msg)
 
     def exit_initialization_mode(self):
@@ -236,7 +244,8 @@ class VbfmuSlave(Fmi2Slave):
     def do_step(self, current_time: float, step_size: float) -> bool:
         bad = self.bad_inputs()
         if bad:
-            vals = ", ".join(f"{n} = {self._in[self._in_names.index(n)]!r}" for n in bad)
+            vals = ", ".join(f"{n} = {float(self._in[self._in_names.index(n)])!r}"
+                             for n in bad)
             self.log(f"doStep at t = {current_time:.17g} s refused: non-finite input "
                      f"{vals}; state unchanged", Fmi2Status.error)
             return False
@@ -246,7 +255,7 @@ class VbfmuSlave(Fmi2Slave):
             return False
         try:
             self._step(float(step_size))
-        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
+        except Exception as exc:  # an exception would become fmi2Fatal in pythonfmu
             self.log(f"doStep at t = {current_time:.17g} s failed: {exc}", Fmi2Status.error)
             return False
         self._t = float(current_time) + float(step_size)

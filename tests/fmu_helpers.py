@@ -23,10 +23,46 @@ def seed_scenario(path=SEED, **updates):
     return build_scenario(validate_experiment(data, str(path)))
 
 
-class Slave:
-    """A small fmpy FMU2Slave wrapper: names instead of value references."""
+#: every FMU log message of the session: (instance name, status, category, message)
+MESSAGES: list = []
+_CALLBACKS = []
 
-    def __init__(self, path, name="inst", start_values=None, t0=0.0, logger=None):
+
+def _callbacks():
+    """fmi2 callbacks whose logger appends to :data:`MESSAGES` (fmpy's native logger proxy
+    is global, so one set of callbacks serves every instance)."""
+    if _CALLBACKS:
+        return _CALLBACKS[0]
+    from ctypes import byref
+
+    from fmpy.fmi2 import (
+        calloc,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+        free,
+    )
+    from fmpy.logging import addLoggerProxy
+
+    def logger(env, instance, status, category, message):
+        MESSAGES.append(((instance or b"").decode(), status, (category or b"").decode(),
+                         (message or b"").decode()))
+
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(logger)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(cb))
+    _CALLBACKS.append(cb)
+    return cb
+
+
+class Slave:
+    """A small fmpy FMU2Slave wrapper: names instead of value references; the FMU's log
+    messages are collected in ``self.messages``."""
+
+    def __init__(self, path, name="inst", start_values=None, t0=0.0, init=True):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
 
@@ -37,11 +73,19 @@ class Slave:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName=name)
-        self.fmu.instantiate(loggingOn=logger is not None,
-                             **({"callbacks": None} if logger is None else {}))
+        self.name = name
+        self._first = len(MESSAGES)
+        self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
         self.fmu.setupExperiment(startTime=t0)
         self.fmu.enterInitializationMode()
         self.set(start_values or {})
+        if init:
+            self.fmu.exitInitializationMode()
+
+    @property
+    def messages(self) -> list:
+        """``(status, category, message)`` logged by this instance."""
+        return [m[1:] for m in MESSAGES[self._first:] if m[0] == self.name]
 
     def set(self, values: dict):
         reals = {k: v for k, v in values.items() if self.var[k].type == "Real"}
@@ -59,3 +103,6 @@ class Slave:
             self.fmu.terminate()
         finally:
             self.fmu.freeInstance()
+            import shutil
+
+            shutil.rmtree(self.dir, ignore_errors=True)

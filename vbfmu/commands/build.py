@@ -1,0 +1,53 @@
+"""``vbfmu build [EXPERIMENT.yaml] [--out fmus]``: build the FMUs an experiment needs.
+
+Writes ``<out>/vehicle_<type>.fmu`` and, with a bridge,
+``<out>/bridge_<support>_<basis>_n<modes>_nc<contacts>.fmu``; FMUs that are up to date
+(same model and physics sources, same structural choices) are reused.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+#: the experiment built when none is given
+SEED_EXPERIMENT = Path(__file__).resolve().parents[2] / "experiments" / "seed_bridge.yaml"
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "build",
+        help="build the car and bridge FMUs of an experiment (pythonfmu)",
+        description=(
+            "Build the FMI 2.0 co-simulation FMUs of an experiment: the vehicle and, if the "
+            "experiment has one, the bridge (structural choices - vehicle type, number of "
+            "modes, support, basis, number of contacts - go into the file name). An FMU "
+            "whose model, bundled physics and structure are unchanged is reused unless "
+            "--force. The FMUs need only Python with numpy at run time."
+        ),
+        epilog="example: vbfmu build experiments/seed_bridge.yaml --out fmus",
+    )
+    p.add_argument("experiment", nargs="?", default=None,
+                   help=f"experiment YAML file (default: {SEED_EXPERIMENT.name})")
+    p.add_argument("--out", default="fmus", metavar="DIR", help="output folder (default: fmus)")
+    p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..config import load_experiment
+    from ..fmu import ensure_fmus
+    from ..fmu.build import fmu_key
+    from ..scenario import build_scenario
+
+    exp = load_experiment(args.experiment or SEED_EXPERIMENT)
+    sc = build_scenario(exp)
+    out = Path(args.out)
+    before = {p: fmu_key(p) for p in out.glob("*.fmu")} if out.is_dir() else {}
+    fmus = ensure_fmus(sc, out, force=args.force)
+    for role, path in fmus.items():
+        if path is None:
+            continue
+        state = "up to date" if before.get(path) == fmu_key(path) and not args.force \
+            else "built"
+        print(f"{role}: {path} ({state})")
+    return 0
