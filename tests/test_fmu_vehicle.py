@@ -68,3 +68,39 @@ def test_free_response_on_rigid_flat_ground_matches_closed_form(seed_vehicle_fmu
     # contact position moves with the car; the rear contact force is the tire force
     assert np.allclose(res["x_2"], sc.x_ref0 + a + sc.speed * t, rtol=0, atol=1e-9)
     assert res["F_1"][0] == pytest.approx(-k * sv["y1_0"] - c * sv["y1_dot_0"], rel=1e-12)
+
+
+def test_impulse_is_one_velocity_jump_at_the_start_of_the_next_step(seed_vehicle_fmu):
+    """Seed eq. (51): M = [[m/4 + I/a^2, m/4 - I/a^2], [m/4 - I/a^2, m/4 + I/a^2]];
+    an impulse I0 on the front (y2) gives du'/dt = M^-1 [0, I0]; held for several steps
+    it is applied once, set again after a reset it is applied again."""
+    import scipy.linalg as sl
+    from fmu_helpers import Slave
+
+    from vbfmu.fmu import vehicle_start_values
+
+    sc, path = seed_vehicle_fmu
+    sv = vehicle_start_values(sc)
+    m, I, a, k, c, I0 = sv["m"], sv["I"], sv["a"], sv["k1"], sv["c1"], 1.2e3
+    M = np.array([[m / 4 + I / a**2, m / 4 - I / a**2], [m / 4 - I / a**2, m / 4 + I / a**2]])
+    Kt, Ct = np.diag([k, sv["k2"]]), np.diag([c, sv["c2"]])
+    A = np.block([[np.zeros((2, 2)), np.eye(2)],
+                  [-np.linalg.solve(M, Kt), -np.linalg.solve(M, Ct)]])
+    jump = np.r_[0.0, 0.0, np.linalg.solve(M, [0.0, I0])]
+    h, outs = 1e-3, ["y1", "y2", "y1_dot", "y2_dot"]
+    s = Slave(path, "impulse", sv)
+    try:
+        z = np.r_[sv["y1_0"], sv["y2_0"], sv["y1_dot_0"], sv["y2_dot_0"]]
+        E = sl.expm(A * h)
+        for kstep in range(12):
+            # held at I0 for steps 2..5 (one jump), reset, set again at step 8 (second jump)
+            imp = I0 if 2 <= kstep <= 5 or kstep == 8 else 0.0
+            s.set({"impulse_2": imp})
+            s.fmu.doStep(currentCommunicationPoint=kstep * h, communicationStepSize=h)
+            if kstep in (2, 8):
+                z = z + jump
+            z = E @ z
+            assert np.allclose(s.get(outs), z, rtol=1e-11, atol=1e-13), kstep
+    finally:
+        s.close()
+    assert abs(jump[3]) > 10.0  # the seed's jump is large (tens of m/s): a real check
