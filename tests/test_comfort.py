@@ -18,6 +18,7 @@ from vbfmu.analysis.comfort import (
     welch_psd,
     wk,
     wk_response,
+    write_comfort_outputs,
 )
 from vbfmu.physics.road import SineRoad
 from vbfmu.physics.vehicles_extra import sprung_mass
@@ -119,3 +120,16 @@ def test_comfort_summary_of_a_harmonic_body_motion(tmp_path):
     assert s["psd_peak_hz"] == pytest.approx(f0, abs=0.3)
     out = plot_comfort_psd(res, sc, tmp_path / "psd.png")
     assert out.stat().st_size > 1000
+
+
+def test_comfort_outputs_hook_writes_the_psd(tmp_path):
+    f0 = 4.0
+    t = np.arange(0, 10.0 + 1e-9, 0.002)[:-1]
+    sc, res, acc, A = _sprung_mass_on_sine(t, v=2 * np.pi * f0 * 2.0, Lr=2.0)
+    s = write_comfort_outputs(res, sc, tmp_path / "run", t_skip=0.0)
+    assert s["files"] == ["comfort_psd.csv", "comfort_psd.png"]
+    data = np.loadtxt(tmp_path / "run" / "comfort_psd.csv", delimiter=",", skiprows=1)
+    f, G = data[:, 0], data[:, 1]
+    # the PSD holds the sine's variance A^2 / 2 (Hann-window leakage stays in nearby bins)
+    assert _trap(G, f) == pytest.approx(A**2 / 2, rel=0.01)
+    assert f[np.argmax(G)] == pytest.approx(f0, abs=0.2)

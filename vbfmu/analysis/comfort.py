@@ -238,6 +238,33 @@ def _body_signal(result, scenario, dof, t_skip):
     return t[keep], acc[keep]
 
 
+def write_comfort_outputs(result, scenario, out_dir, dof: str | None = None,
+                          t_skip: float | None = None, plot: bool = True) -> dict:
+    """The run-summary hook: :func:`comfort_summary` plus files in ``out_dir``.
+
+    Writes ``comfort_psd.csv`` (columns ``f`` [Hz], ``G`` and ``G_wk`` [(m/s^2)^2/Hz]: the
+    body acceleration's Welch PSD, raw and Wk-weighted) and, with ``plot``,
+    ``comfort_psd.png``. Returns the summary dict with the file names added under
+    ``files`` (``{}`` for a vehicle without DOFs).
+    """
+    from pathlib import Path
+
+    s = comfort_summary(result, scenario, dof, t_skip)
+    if not s:
+        return s
+    d = Path(out_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    t, a = _body_signal(result, scenario, s["dof"], s["t_skip"])
+    f, G = welch_psd(a, s["fs"])
+    np.savetxt(d / "comfort_psd.csv", np.column_stack([f, G, wk(f) ** 2 * G]), delimiter=",",
+               header="f,G,G_wk", comments="", fmt="%.10e")
+    files = ["comfort_psd.csv"]
+    if plot:
+        plot_comfort_psd(result, scenario, d / "comfort_psd.png", s["dof"], s["t_skip"])
+        files.append("comfort_psd.png")
+    return {**s, "files": files}
+
+
 def plot_comfort_psd(result, scenario, path, dof: str | None = None,
                      t_skip: float | None = None):
     """Write a log-log plot of the body acceleration PSD, raw and Wk-weighted, to ``path``.
