@@ -15,8 +15,10 @@ amplitudes (``r_j = Im(y0 exp(i psi_j) exp(i omega t))``) the tire of contact j 
     (K - omega^2 M + i omega C) X = F(omega),   x(t) = Im(X exp(i omega t)) = A sin(omega t + phi)
 
 with ``A = |X|``, ``phi = arg X`` (M, C, K on rigid ground, tires included). The whole grid
-is solved at once: either one batched LAPACK solve of the (N, n, n) stack (``"direct"``) or
-the modal expansion of the state matrix (``"modal"``), a few array products for any N.
+is solved without a Python loop over frequencies: either the modal expansion of the state
+matrix (``"modal"``: one eigen-decomposition, then a few array products) or batched LAPACK
+solves of the (N, n, n) stack (``"direct"``). Both work through the grid in blocks of
+:data:`CHUNK` frequencies so that the temporaries stay in cache.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ import numpy as np
 from ..physics.vehicle import LinearVehicle
 
 METHODS = ("direct", "modal")
+CHUNK = 1024  # frequencies per block of the modal expansion
 
 
 @dataclass
@@ -117,7 +120,7 @@ def frequency_response(vehicle: LinearVehicle, omega, speed, y0: float = 1.0,
     y0 : float
         Road amplitude [m].
     method : {"direct", "modal"}
-        ``"direct"``: one batched complex solve of ``(K - omega^2 M + i omega C) X = F``
+        ``"direct"``: batched complex solves of ``(K - omega^2 M + i omega C) X = F``
         (robust for any system). ``"modal"``: expansion in the eigenvectors of the state
         matrix, ``X = sum_r u_r (w_r . b) / (i omega - lambda_r)`` (fastest; needs a
         well-conditioned eigenbasis, otherwise it falls back to ``"direct"``).
@@ -142,9 +145,11 @@ def frequency_response(vehicle: LinearVehicle, omega, speed, y0: float = 1.0,
         if X is not None:
             return FrequencyResponse(omega, speed, tuple(vehicle.dofs), X)
     F = road_forcing(vehicle, omega, speed, y0)
-    w = omega[:, None, None]
-    Z = K[None] - w**2 * M[None] + 1j * w * C[None]
-    X = np.linalg.solve(Z, F[..., None])[..., 0]
+    X = np.empty_like(F)
+    for s in range(0, omega.size, CHUNK):  # one batched LAPACK call per block
+        w = omega[s:s + CHUNK, None, None]
+        Z = K - w**2 * M + 1j * w * C
+        X[s:s + CHUNK] = np.linalg.solve(Z, F[s:s + CHUNK, :, None])[..., 0]
     return FrequencyResponse(omega, speed, tuple(vehicle.dofs), X)
 
 
@@ -162,12 +167,16 @@ def _modal_solve(M, C, K, vehicle, omega, speed, y0, max_cond: float = 1e8):
     if np.linalg.cond(V) > max_cond:
         return None
     B = np.vstack([np.zeros((n, vehicle.nc)), np.linalg.solve(M, vehicle.contact_selector().T)])
-    G = np.linalg.solve(V, B)                                          # (2n, nc)
-    offs = vehicle.offsets
-    psi = np.outer(omega / speed, offs - offs.max())
-    u = (vehicle.k_tire + 1j * np.outer(omega, vehicle.c_tire)) * y0 * np.exp(1j * psi)
-    eta = (u @ G.T) / (1j * omega[:, None] - lam[None, :])            # (N, 2n)
-    return eta @ V[:n].T
+    Gt = np.linalg.solve(V, B).T.copy()                                # (nc, 2n)
+    Vt = V[:n].T.copy()                                                # (2n, n)
+    d = vehicle.offsets - vehicle.offsets.max()
+    kt, ct = vehicle.k_tire, vehicle.c_tire
+    X = np.empty((omega.size, n), dtype=complex)
+    for s in range(0, omega.size, CHUNK):  # blocks that stay in cache
+        w, v = omega[s:s + CHUNK], speed[s:s + CHUNK]
+        u = (kt + 1j * np.outer(w, ct)) * (y0 * np.exp(1j * np.outer(w / v, d)))
+        X[s:s + CHUNK] = ((u @ Gt) / (1j * w[:, None] - lam)) @ Vt
+    return X
 
 
 def sine_road_response(vehicle: LinearVehicle, y0: float, Lr: float, omega=None, speed=None,
