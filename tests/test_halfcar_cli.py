@@ -99,6 +99,7 @@ BAD = [
     ("num: 4000", "num: 0", "frequency_response.speed.num", ">= 1"),
     (GRID, "  omega: {points: []}", "frequency_response.omega.points", "at least 1"),
     (GRID, "  omega: {points: [1.0, -2.0]}", "frequency_response.omega.points[1]", "> 0"),
+    (GRID, "  omega: {points: [2.0, 1.0]}", "frequency_response.omega", "increasing"),
     ("stop: 1200.0", "stop: 0.5", "frequency_response.speed", "stop must be >= start"),
     (GRID, "", "frequency_response", "exactly one"),
     ("  axes: log", "  axes: loglog", "frequency_response.axes", "allowed"),

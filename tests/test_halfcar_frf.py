@@ -122,6 +122,8 @@ def test_contact_delay_and_grids():
     assert amp.shape == phase.shape == (2, 5) and omega.tolist() == [2.0, 5.0]
     with pytest.raises(ValueError, match="non-empty"):
         frequency_response(CAR, [], speed=1.0)
+    with pytest.raises(ValueError, match="speed must be"):
+        frequency_response(CAR, [1.0], speed=0.0, method="modal")
     with pytest.raises(ValueError, match="exactly one"):
         sine_road_response(CAR, Y0, LR)
     with pytest.raises(ValueError, match="> 0"):

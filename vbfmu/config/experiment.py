@@ -47,6 +47,8 @@ class Grid(Strict):
         if self.points is not None:
             if any(v is not None for v in ranged):
                 raise ValueError("give either 'points' or 'start', 'stop', 'num', not both")
+            if any(b <= a for a, b in zip(self.points, self.points[1:])):
+                raise ValueError("points must be strictly increasing")
             return self
         if any(v is None for v in ranged):
             raise ValueError("give 'start', 'stop' and 'num' (or 'points')")

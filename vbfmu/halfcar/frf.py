@@ -139,6 +139,8 @@ def frequency_response(vehicle: LinearVehicle, omega, speed, y0: float = 1.0,
     if np.any(omega < 0) or not np.all(np.isfinite(omega)):
         raise ValueError("omega must be finite and >= 0 rad/s")
     speed = np.broadcast_to(np.asarray(speed, dtype=float), omega.shape).copy()
+    if not np.all(speed > 0) or not np.all(np.isfinite(speed)):
+        raise ValueError("speed must be finite and > 0 m/s (it sets the contact delays)")
     M, C, K = vehicle.rigid_ground_matrices()
     if method == "modal":
         X = _modal_solve(M, C, K, vehicle, omega, speed, y0)

@@ -211,7 +211,7 @@ def text_report(study: ModalStudy) -> str:
     frf = study.frf
     lines.append("")
     lines.append(f"frequency response to r(x) = {study.y0:g} sin(x / {study.Lr:g}) m: "
-                 f"{frf.omega.size} points on a {study.grid} grid, omega "
+                 f"{frf.omega.size} points on the {study.grid} grid, omega "
                  f"{frf.omega.min():.4g}..{frf.omega.max():.4g} rad/s, speed "
                  f"{frf.speed.min():.4g}..{frf.speed.max():.4g} m/s")
     lines.append(f"  {'dof':>{w}} {'peak omega [rad/s]':>19} {'speed [m/s]':>12} "
