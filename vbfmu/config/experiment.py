@@ -47,7 +47,7 @@ class Grid(Strict):
         if self.points is not None:
             if any(v is not None for v in ranged):
                 raise ValueError("give either 'points' or 'start', 'stop', 'num', not both")
-            if any(b <= a for a, b in zip(self.points, self.points[1:])):
+            if any(b <= a for a, b in zip(self.points[:-1], self.points[1:], strict=True)):
                 raise ValueError("points must be strictly increasing")
             return self
         if any(v is None for v in ranged):
