@@ -1,0 +1,96 @@
+"""The build step: bundle naming, cache, CLI, and two FMU versions in one process."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+from fmu_helpers import SEED, Slave, seed_scenario
+
+import vbfmu.fmu.build as fb
+from vbfmu.cli import main
+from vbfmu.fmu import ensure_fmus, vehicle_start_values
+
+pytestmark = pytest.mark.fmu
+
+
+def test_bundle_is_uniquely_named_and_free_of_vbfmu_imports(seed_fmus):
+    _, fmus = seed_fmus
+    with zipfile.ZipFile(fmus["vehicle"]) as z:
+        names = z.namelist()
+        module = z.read("resources/slavemodule.txt").decode().strip()
+        sources = {n: z.read(n).decode() for n in names if n.endswith(".py")
+                   and not n.startswith("resources/pythonfmu/")}
+    h = fb.code_hash("vbfmu_vehicle_rigid_2dof")[:10]
+    assert module == f"vbfmu_vehicle_rigid_2dof_{h}"
+    assert f"resources/vbfmu_b{h}/physics/vehicle.py" in names
+    assert f"resources/vbfmu_b{h}/vbfmu_linear_vehicle.py" in names
+    import re
+
+    for n, text in sources.items():
+        assert not re.search(r"^\s*(from|import)\s+(vbfmu|models)\b", text, re.M), n
+
+
+def test_cache_reuses_and_rebuilds_on_structure_or_force(tmp_path):
+    sc = seed_scenario()
+    first = ensure_fmus(sc, tmp_path)
+    stamp = {k: p.stat().st_mtime_ns for k, p in first.items()}
+    again = ensure_fmus(sc, tmp_path)
+    assert {k: p.stat().st_mtime_ns for k, p in again.items()} == stamp  # reused
+    # a parameter value is not structural: same files, reused
+    sc2 = seed_scenario(bridge={"L": 300.0, "rho": 800.0, "EI": 7e8, "n_modes": 3})
+    assert ensure_fmus(sc2, tmp_path)["bridge"].stat().st_mtime_ns == stamp["bridge"]
+    # the number of modes is: a new file whose name says so
+    sc5 = seed_scenario(bridge={"L": 400.0, "rho": 800.0, "EI": 7e8, "n_modes": 5})
+    p5 = ensure_fmus(sc5, tmp_path)["bridge"]
+    assert p5.name == "bridge_clamped-clamped_cosine_n5_nc2.fmu" and p5 != first["bridge"]
+    # a stale key (e.g. an FMU of an older build) is rebuilt
+    key = fb.fmu_key(first["vehicle"])
+    fb._rezip(first["vehicle"], {"resources/vbfmu_structure.json": json.dumps({"key": "old"})})
+    assert ensure_fmus(sc, tmp_path)["vehicle"] == first["vehicle"]
+    assert fb.fmu_key(first["vehicle"]) == key
+
+
+def test_a_model_change_changes_the_key_and_both_versions_run_side_by_side(
+        tmp_path, monkeypatch, seed_vehicle_fmu):
+    """A second build from edited sources gets its own module and package names, so both
+    FMUs can live in one process and each runs its own code."""
+    sc, original = seed_vehicle_fmu
+    models = tmp_path / "models"
+    shutil.copytree(fb.MODELS_DIR, models, ignore=shutil.ignore_patterns("__pycache__"))
+    f = models / "vbfmu_vehicle_rigid_2dof.py"
+    f.write_text(f.read_text().replace('p["m"], p["I"]', '2.0 * p["m"], p["I"]'))
+    monkeypatch.setattr(fb, "MODELS_DIR", models)
+    structure, structural = fb._st.vehicle_structure(sc)
+    assert fb.cache_key("vbfmu_vehicle_rigid_2dof", structural) != fb.fmu_key(original)
+    edited = fb.ensure_vehicle_fmu(sc, tmp_path / "out")
+    sv = vehicle_start_values(sc)
+    a, b = Slave(original, "orig", sv), Slave(edited, "edited", sv)
+    try:
+        for k in range(200):
+            a.fmu.doStep(k * 1e-3, 1e-3)
+            b.fmu.doStep(k * 1e-3, 1e-3)
+        ya, yb = a.get(["y1", "y2"]), b.get(["y1", "y2"])
+    finally:
+        a.close()
+        b.close()
+    # heave frequency sqrt(2k/m) differs by sqrt(2): the responses must differ clearly
+    assert np.abs(ya - yb).max() > 1e-3 * np.abs(ya).max()
+
+
+def test_cli_build_writes_and_reuses(tmp_path, capsys):
+    assert main(["build", str(SEED), "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "vehicle_rigid_2dof.fmu (built)" in out
+    assert "bridge_clamped-clamped_cosine_n3_nc2.fmu (built)" in out
+    assert main(["build", "--out", str(tmp_path)]) == 0  # default: the seed experiment
+    assert capsys.readouterr().out.count("(up to date)") == 2
+
+
+def test_cli_build_bad_input_exits_2(tmp_path, capsys):
+    assert main(["build", str(tmp_path / "missing.yaml"), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("vbfmu: error:") and "missing.yaml" in err
