@@ -1,0 +1,223 @@
+"""Master algorithms: how the two units advance over one communication step.
+
+An algorithm is a strategy object registered by name in :data:`ALGORITHMS`
+(``jacobi``, ``gauss-seidel``, ``iterative``); :func:`make_algorithm` is the factory.
+The master owns the communication grid, the events, recording, stability checks and
+the run's status; an algorithm only advances the units from ``t`` to ``t1``.
+
+Subclass contract (like :class:`scipy.integrate.OdeSolver`):
+
+1. set :attr:`Algorithm.name` and register the class with :func:`register`;
+2. implement :meth:`Algorithm._step_impl(t, t1, impulse)`: on entry the
+   :class:`~vbfmu.cosim.coupling.Coupling` holds both units' outputs at ``t`` (``co``,
+   ``go``) and the input histories contain samples up to ``t``; on return both units are
+   at ``t1``, ``co``/``go`` hold their outputs at ``t1`` and both histories end with a
+   sample at ``t1``;
+3. ``impulse`` is ``None`` or the vector of impulses [N s] the vehicle must receive at
+   the start of this step; it must be set (again) before every vehicle doStep of the step,
+   since a rollback restores the input;
+4. count work in :attr:`counters` (``doStep`` calls, iterations, rollbacks);
+5. never change the communication points and never swallow an
+   :class:`~vbfmu.errors.FmuCallError`.
+
+Gauss-Seidel steps the vehicle first: the vehicle has direct feedthrough (``F_j``
+depends on ``w_j``, ``wd_j``) while the ground's outputs depend only on its state, and
+the vehicle is the fast, light unit, so it should receive the slow ground motion
+extrapolated and the ground the fast contact force interpolated over the step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .coupling import Coupling
+
+ALGORITHMS: dict[str, type[Algorithm]] = {}
+
+
+def register(cls):
+    """Class decorator registering an algorithm under ``cls.name``."""
+    ALGORITHMS[cls.name] = cls
+    return cls
+
+
+def make_algorithm(name, coupling: Coupling, **options) -> Algorithm:
+    """Build the algorithm ``name`` (a registry key or an :class:`Algorithm` subclass).
+
+    Raises
+    ------
+    ValueError
+        Unknown name.
+    """
+    if isinstance(name, type) and issubclass(name, Algorithm):
+        return name(coupling, **options)
+    try:
+        cls = ALGORITHMS[name]
+    except KeyError:
+        raise ValueError(f"unknown master algorithm {name!r}; allowed: "
+                         f"{sorted(ALGORITHMS)}") from None
+    return cls(coupling, **options)
+
+
+class Algorithm:
+    """Base class of a master algorithm (see the module docstring for the contract).
+
+    Parameters
+    ----------
+    coupling : Coupling
+    """
+
+    name = ""
+
+    def __init__(self, coupling: Coupling, **options):
+        if options:
+            raise ValueError(f"{self.name}: unknown options {sorted(options)}")
+        self.c = coupling
+        self.counters = {"doStep_vehicle": 0, "doStep_ground": 0}
+
+    def step(self, t: float, t1: float, impulse=None) -> None:
+        """Advance both units from ``t`` to ``t1`` [s]."""
+        self._step_impl(t, t1, impulse)
+
+    def _step_impl(self, t, t1, impulse):
+        raise NotImplementedError
+
+    # shared pieces --------------------------------------------------------------------
+    def _vehicle_step(self, t, t1, impulse):
+        c = self.c
+        c.send_vehicle(t)
+        if impulse is not None:
+            c.impulse.set(impulse)
+        c.vehicle.doStep(t, t1 - t)
+        self.counters["doStep_vehicle"] += 1
+        return c.read_vehicle()
+
+    def _ground_step(self, t, t1, co_k):
+        c = self.c
+        c.send_ground(t, co_k)
+        c.ground.doStep(t, t1 - t)
+        self.counters["doStep_ground"] += 1
+        return c.read_ground()
+
+
+@register
+class GaussSeidel(Algorithm):
+    """Sequential: the vehicle steps on the extrapolated ground motion, then the ground
+    steps on the contact force interpolated between the vehicle's outputs."""
+
+    name = "gauss-seidel"
+
+    def _step_impl(self, t, t1, impulse):
+        c = self.c
+        co_k = c.co
+        self._vehicle_step(t, t1, impulse)
+        c.push_vehicle(t1)
+        self._ground_step(t, t1, co_k)
+        c.push_ground(t1)
+
+
+@register
+class Jacobi(Algorithm):
+    """Parallel: both units step on inputs extrapolated from the outputs at ``t``.
+
+    At an impulse the vehicle's outputs at ``t`` do not yet show the impulse (it acts at
+    the start of the step), so that one step is done vehicle first, like Gauss-Seidel.
+    """
+
+    name = "jacobi"
+
+    def _step_impl(self, t, t1, impulse):
+        c = self.c
+        co_k = c.co
+        if impulse is not None:
+            self._vehicle_step(t, t1, impulse)
+            c.push_vehicle(t1)
+            self._ground_step(t, t1, co_k)
+            c.push_ground(t1)
+            return
+        # both take their inputs from the samples at t before either output changes
+        c.send_vehicle(t)
+        c.send_ground(t, co_k)
+        c.vehicle.doStep(t, t1 - t)
+        c.ground.doStep(t, t1 - t)
+        self.counters["doStep_vehicle"] += 1
+        self.counters["doStep_ground"] += 1
+        c.read_vehicle()
+        c.read_ground()
+        c.push_vehicle(t1)
+        c.push_ground(t1)
+
+
+@register
+class Iterative(Algorithm):
+    """Fixed-point iteration of the Gauss-Seidel step with rollback through FMU state.
+
+    The first pass is a Gauss-Seidel step; each further pass restores both units to
+    ``t`` (fmi2SetFMUstate) and repeats the step with the vehicle's input now
+    *interpolated* through the ground's latest outputs at ``t1``, until the coupling
+    signals at ``t1`` change by less than ``tol`` relative to their size, or ``max_iter``
+    passes.
+
+    Parameters
+    ----------
+    max_iter : int
+        Maximum passes per step (>= 1).
+    tol : float
+        Relative change of the coupling signals that ends the iteration.
+    """
+
+    name = "iterative"
+
+    def __init__(self, coupling: Coupling, max_iter: int = 3, tol: float = 1e-10):
+        super().__init__(coupling)
+        if max_iter < 1:
+            raise ValueError("iterative: max_iter must be >= 1")
+        for unit in (coupling.vehicle, coupling.ground):
+            if not unit.can_get_set_state:
+                from ..errors import FmuCallError
+
+                raise FmuCallError(unit.name, "fmi2GetFMUstate",
+                                   "the iterative algorithm needs canGetAndSetFMUstate")
+        self.max_iter = int(max_iter)
+        self.tol = float(tol)
+        self.counters.update(iterations=0, rollbacks=0, not_converged=0)
+
+    def _step_impl(self, t, t1, impulse):
+        c = self.c
+        nc = c.nc
+        co_k = c.co
+        if self.max_iter == 1:
+            GaussSeidel._step_impl(self, t, t1, impulse)
+            self.counters["iterations"] += 1
+            return
+        sv = c.vehicle.getFMUstate()
+        sg = c.ground.getFMUstate()
+        try:
+            self._vehicle_step(t, t1, impulse)
+            c.push_vehicle(t1)
+            self._ground_step(t, t1, co_k)
+            c.push_ground(t1)
+            self.counters["iterations"] += 1
+            prev = np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+            converged = False
+            for _ in range(1, self.max_iter):
+                c.vehicle.setFMUstate(sv)
+                c.ground.setFMUstate(sg)
+                self.counters["rollbacks"] += 1
+                self._vehicle_step(t, t1, impulse)
+                c.push_vehicle(t1, replace=True)
+                self._ground_step(t, t1, co_k)
+                c.push_ground(t1, replace=True)
+                self.counters["iterations"] += 1
+                cur = np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+                scale = float(np.max(np.abs(cur))) + 1e-300
+                change = float(np.max(np.abs(cur - prev)))
+                prev = cur
+                if change <= self.tol * scale:
+                    converged = True
+                    break
+            if not converged:
+                self.counters["not_converged"] += 1
+        finally:
+            c.vehicle.freeFMUstate(sv)
+            c.ground.freeFMUstate(sg)

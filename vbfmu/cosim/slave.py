@@ -1,0 +1,378 @@
+"""A thin high-level wrapper over :class:`fmpy.fmi2.FMU2Slave`.
+
+One class, :class:`FmuSlave`, loads an FMU file, instantiates it, and offers the calls a
+master needs by *variable name*: ``setup`` (experiment, start values, initialization
+mode), ``getReal``/``setReal``, ``doStep``, ``getFMUstate``/``setFMUstate``. Every FMI
+call goes through one status gate that raises :class:`vbfmu.errors.FmuCallError` naming
+the instance, the FMI function, the status and the FMU's last log messages. The instance
+is a context manager and is always freed (terminate, freeInstance, unzip directory
+removed), also when something fails half way.
+
+For the hot loop, :meth:`SlaveBase.real_port` pre-builds the value-reference array and a
+value buffer for a fixed list of variables, so a get or set is one foreign call with no
+Python-side conversion.
+
+:class:`SlaveBase` is the interface the master relies on; the pure-Python slaves of
+:mod:`vbfmu.cosim.fakes` implement it too, so every algorithm runs without FMUs.
+"""
+
+from __future__ import annotations
+
+import collections
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FmuCallError
+
+_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+#: every slave not yet closed (a leak check for the tests and the master)
+_LIVE: set = set()
+
+
+def live_slaves() -> list:
+    """Slaves that were created and not yet closed."""
+    return list(_LIVE)
+
+
+class SlaveBase:
+    """Interface of a co-simulation slave as the master uses it.
+
+    Subclass contract:
+
+    1. ``__init__`` sets :attr:`name` and :attr:`variables` (name -> causality) and calls
+       ``_register()`` once the instance holds resources;
+    2. implement ``setup``, ``exit_initialization``, ``getReal``, ``setReal``, ``doStep``
+       and ``_close``; ``getFMUstate``/``setFMUstate``/``freeFMUstate`` if
+       :attr:`can_get_set_state`;
+    3. a failing call raises :class:`~vbfmu.errors.FmuCallError` (never returns a status).
+    """
+
+    name: str = "slave"
+    can_get_set_state: bool = False
+
+    def __init__(self):
+        self.variables: dict[str, str] = {}
+        self._closed = False
+
+    # -- bookkeeping -------------------------------------------------------------------
+    def _register(self):
+        _LIVE.add(self)
+
+    def close(self) -> None:
+        """Terminate and free the instance (idempotent; never raises)."""
+        if self._closed:
+            return
+        self._closed = True
+        _LIVE.discard(self)
+        try:
+            self._close()
+        except Exception:  # noqa: BLE001 - freeing must not mask the original error
+            pass
+
+    def _close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close()
+        return False
+
+    def has(self, name: str) -> bool:
+        return name in self.variables
+
+    def require(self, names) -> None:
+        """Raise :class:`FmuCallError` if any of ``names`` is not a variable."""
+        missing = [n for n in names if n not in self.variables]
+        if missing:
+            raise FmuCallError(self.name, "variable lookup",
+                               f"no variable {', '.join(map(repr, missing))}; the FMU "
+                               "does not follow the vbfmu variable contract "
+                               "(docs/ARCHITECTURE.md)")
+
+    # -- calls -------------------------------------------------------------------------
+    def setup(self, t_start: float, start_values: dict, t_stop: float | None = None):
+        raise NotImplementedError
+
+    def exit_initialization(self):
+        raise NotImplementedError
+
+    def getReal(self, names) -> np.ndarray:
+        raise NotImplementedError
+
+    def setReal(self, names, values) -> None:
+        raise NotImplementedError
+
+    def doStep(self, t: float, h: float) -> None:
+        raise NotImplementedError
+
+    def getFMUstate(self):
+        raise FmuCallError(self.name, "fmi2GetFMUstate", "not supported by this slave")
+
+    def setFMUstate(self, state) -> None:
+        raise FmuCallError(self.name, "fmi2SetFMUstate", "not supported by this slave")
+
+    def freeFMUstate(self, state) -> None:
+        pass
+
+    def real_port(self, names) -> RealPort:
+        """A fast accessor for a fixed list of real variables."""
+        self.require(names)
+        return RealPort(self, list(names))
+
+
+class RealPort:
+    """Get/set a fixed list of real variables of one slave.
+
+    ``buffer`` is a NumPy array of the values: :meth:`get` fills it from the slave and
+    returns it (it is overwritten by the next :meth:`get`; copy what you keep);
+    :meth:`send` writes it to the slave, :meth:`set` copies ``values`` into it first.
+    """
+
+    def __init__(self, slave: SlaveBase, names: list[str]):
+        self.slave = slave
+        self.names = names
+        self.buffer = np.zeros(len(names))
+
+    def get(self) -> np.ndarray:
+        self.buffer[:] = self.slave.getReal(self.names)
+        return self.buffer
+
+    def send(self) -> None:
+        self.slave.setReal(self.names, self.buffer)
+
+    def set(self, values) -> None:
+        self.buffer[:] = values
+        self.send()
+
+
+class _FmiRealPort(RealPort):
+    """:class:`RealPort` calling fmi2GetReal/fmi2SetReal directly on ctypes arrays."""
+
+    def __init__(self, slave: FmuSlave, names: list[str]):
+        n = len(names)
+        self.slave = slave
+        self.names = names
+        self._n = n
+        self._vr = (ctypes.c_uint * n)(*[slave.vr[x] for x in names])
+        self._cbuf = (ctypes.c_double * n)()
+        self.buffer = np.ctypeslib.as_array(self._cbuf)
+        fns = slave._fmu._functions
+        self._get = fns["fmi2GetReal"]
+        self._set = fns["fmi2SetReal"]
+
+    def get(self) -> np.ndarray:
+        s = self.slave
+        res = self._get(s._component, self._vr, self._n, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2GetReal", res)
+        return self.buffer
+
+    def send(self) -> None:
+        s = self.slave
+        res = self._set(s._component, self._vr, self._n, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2SetReal", res)
+
+
+class FmuSlave(SlaveBase):
+    """An FMI 2.0 co-simulation FMU instance, driven through fmpy.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fmu`` file.
+    instance_name : str, optional
+        Instance name used in messages (default: the model identifier).
+
+    Raises
+    ------
+    FmuCallError
+        File missing, not an FMU (corrupt archive or model description), no
+        co-simulation interface, or instantiation failed. Nothing is left allocated.
+    """
+
+    def __init__(self, path, instance_name: str | None = None):
+        super().__init__()
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        path = Path(path)
+        self.path = path
+        self.name = instance_name or path.stem
+        self._unzip = None
+        self._fmu = None
+        self._component = None
+        self._initialized = False
+        self._log = collections.deque(maxlen=20)
+        if not path.is_file():
+            raise FmuCallError(self.name, "load", f"file not found: {path}")
+        try:
+            md = read_model_description(str(path))
+        except Exception as exc:  # noqa: BLE001 - fmpy raises bare Exception/zip/xml errors
+            raise FmuCallError(self.name, "load",
+                               f"{path} is not a valid FMU: {exc}") from None
+        if md.fmiVersion != "2.0" or md.coSimulation is None:
+            raise FmuCallError(self.name, "load",
+                               f"{path} is not an FMI 2.0 co-simulation FMU")
+        self.model_description = md
+        self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.vr = {v.name: v.valueReference for v in md.modelVariables}
+        self.variables = {v.name: v.causality for v in md.modelVariables}
+        self._types = {v.name: v.type for v in md.modelVariables}
+        try:
+            self._unzip = tempfile.mkdtemp(prefix="vbfmu-")
+            extract(str(path), unzipdir=self._unzip)
+            self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
+                                  modelIdentifier=md.coSimulation.modelIdentifier,
+                                  instanceName=self.name)
+            self._fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
+            self._component = self._fmu.component
+            self._dostep_fn = self._fmu._functions["fmi2DoStep"]
+        except FmuCallError:
+            self._cleanup()
+            raise
+        except Exception as exc:  # noqa: BLE001
+            self._cleanup()
+            raise FmuCallError(self.name, "fmi2Instantiate", self._detail(str(exc))) from None
+        self._register()
+
+    # -- logging and the status gate ---------------------------------------------------
+    def _callbacks(self):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
+
+        def logger(component, instance, status, category, message):
+            text = message.decode("utf-8", "replace") if message else ""
+            self._log.append((int(status), text))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # noqa: BLE001 - messages then arrive unformatted
+            pass
+        self._cb = cb  # keep alive as long as the instance
+        return cb
+
+    def log_messages(self) -> list[tuple[str, str]]:
+        """The FMU's recent log messages as ``(status, text)``."""
+        return [(_STATUS[s] if 0 <= s < len(_STATUS) else str(s), m) for s, m in self._log]
+
+    def _detail(self, head: str) -> str:
+        msgs = [m for s, m in self._log if s >= 1 and m]
+        return head + (f"; FMU says: {' | '.join(msgs[-3:])}" if msgs else "")
+
+    def _error(self, function: str, status: int) -> FmuCallError:
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+        err = FmuCallError(self.name, function, self._detail(f"status {label}"))
+        err.status = label
+        return err
+
+    def _call(self, function: str, fn, *args):
+        from fmpy.fmi1 import FMICallException
+
+        try:
+            return fn(*args)
+        except FMICallException as exc:
+            raise self._error(function, exc.status) from None
+        except FmuCallError:
+            raise
+        except Exception as exc:  # noqa: BLE001 - fmpy raises bare Exception
+            raise FmuCallError(self.name, function, self._detail(str(exc))) from None
+
+    # -- life cycle --------------------------------------------------------------------
+    def setup(self, t_start: float, start_values: dict, t_stop: float | None = None):
+        """``fmi2SetupExperiment``, start values by name, ``fmi2EnterInitializationMode``.
+
+        ``start_values`` maps variable names to numbers, booleans or strings; the type is
+        taken from the model description.
+        """
+        self.require(list(start_values))
+        f = self._fmu
+        self._call("fmi2SetupExperiment", f.setupExperiment, None, float(t_start),
+                   None if t_stop is None else float(t_stop))
+        groups = {"Real": ([], []), "Integer": ([], []), "Boolean": ([], []),
+                  "String": ([], [])}
+        for name, value in start_values.items():
+            kind = self._types[name]
+            kind = "Integer" if kind == "Enumeration" else kind
+            vrs, vals = groups[kind]
+            vrs.append(self.vr[name])
+            if kind == "Real":
+                vals.append(float(value))
+            elif kind == "Integer":
+                vals.append(int(value))
+            elif kind == "Boolean":
+                vals.append(1 if value else 0)
+            else:
+                vals.append(str(value))
+        for kind, (vrs, vals) in groups.items():
+            if vrs:
+                self._call(f"fmi2Set{kind}", getattr(f, f"set{kind}"), vrs, vals)
+        self._call("fmi2EnterInitializationMode", f.enterInitializationMode)
+        self._initialized = True
+
+    def exit_initialization(self):
+        self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+
+    def getReal(self, names) -> np.ndarray:
+        return np.array(self._call("fmi2GetReal", self._fmu.getReal,
+                                   [self.vr[n] for n in names]), dtype=float)
+
+    def setReal(self, names, values) -> None:
+        self._call("fmi2SetReal", self._fmu.setReal, [self.vr[n] for n in names],
+                   [float(v) for v in values])
+
+    def doStep(self, t: float, h: float) -> None:
+        res = self._dostep_fn(self._component, t, h, 1)
+        if res > 1:
+            raise self._error("fmi2DoStep", res)
+
+    def getFMUstate(self):
+        return self._call("fmi2GetFMUstate", self._fmu.getFMUstate)
+
+    def setFMUstate(self, state) -> None:
+        self._call("fmi2SetFMUstate", self._fmu.setFMUstate, state)
+
+    def freeFMUstate(self, state) -> None:
+        self._call("fmi2FreeFMUstate", self._fmu.freeFMUstate, state)
+
+    def real_port(self, names) -> RealPort:
+        self.require(names)
+        return _FmiRealPort(self, list(names))
+
+    def _cleanup(self):
+        if self._fmu is not None and self._component is not None:
+            try:
+                if self._initialized:
+                    self._fmu.terminate()
+            except Exception:  # noqa: BLE001 - an FMU in error state may refuse
+                pass
+            try:
+                self._fmu.freeInstance()
+            except Exception:  # noqa: BLE001
+                pass
+        self._fmu = None
+        self._component = None
+        if self._unzip is not None:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+            self._unzip = None
+
+    def _close(self):
+        self._cleanup()
