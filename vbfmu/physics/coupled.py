@@ -224,7 +224,7 @@ class ModalSystem:
             self.two_zeta_omega = 2.0 * m.bridge.params.zeta * np.sqrt(self.omega2)
             self.basis = m.bridge.basis
         else:
-            self.vdiag, self.V = None, np.zeros((0, 0))
+            self.vdiag, self.V = np.ones(0), np.zeros((0, 0))
             self.omega2 = self.two_zeta_omega = np.zeros(0)
             self.basis = None
         if nv:
