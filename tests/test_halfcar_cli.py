@@ -136,3 +136,8 @@ def test_modal_needs_a_frequency_response_and_a_sine_road(tmp_path, capsys):
     assert err.startswith(f"vbfmu: error: {p}: road: ") and "sine" in err
     assert main(["modal", str(tmp_path / "missing.yaml"), "--out", str(tmp_path / "o")]) == 2
     assert "not found" in capsys.readouterr().err
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert main(["modal", SEED, "--out", str(blocker), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"vbfmu: error: {blocker}: --out: ") and err.count("\n") == 1

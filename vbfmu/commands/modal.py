@@ -38,11 +38,16 @@ def register(subparsers) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from ..config import load_experiment
+    from ..errors import ConfigError
     from ..halfcar.report import run_study, text_report, write_outputs
 
     exp = load_experiment(args.experiment)
     study = run_study(exp, method=args.method)
-    paths = write_outputs(study, args.out, plots=not args.no_plots)
+    try:
+        paths = write_outputs(study, args.out, plots=not args.no_plots)
+    except OSError as exc:
+        raise ConfigError(f"cannot write the outputs: {exc.strerror or exc}", args.out,
+                          "--out") from None
     if not args.quiet:
         print(text_report(study), end="")
         print("wrote " + ", ".join(str(p) for p in paths))
