@@ -27,7 +27,7 @@ import numpy as np
 from models.vbfmu_slave import VbfmuSlave
 from vbfmu.physics.bridge import Bridge, BridgeParams, generalized_eigh
 from vbfmu.physics.contact import on_span
-from vbfmu.physics.integrators import poly_input_propagator, quadratic_rates
+from vbfmu.physics.integrators import poly_input_propagator
 
 #: largest phase [rad] the fastest basis function moves under a contact in one substep
 SUBSTEP_PHASE = 0.05
@@ -126,54 +126,61 @@ class VbfmuBridge(VbfmuSlave):
         self._eta = np.zeros((self.n, 2))
 
     def propagator(self, hs: float):
-        """Per-mode ``(Phi, G0, G1, G2)`` of a substep ``hs`` (cached)."""
+        """Per-mode map of a substep ``hs``: ``(Phi, W)`` with
+        ``eta(hs) = Phi eta + sum_k W[k] Q(tau_k)`` for the modal force sampled at
+        ``tau_k = 0, hs/2, hs`` (exact for a force quadratic over the substep; cached)."""
         P = self._props.get(hs)
         if P is None:
             Phi, G = poly_input_propagator(self._A, self._B, hs, order=2)
-            P = (Phi, *(g[:, :, 0] for g in G))
+            G = [g[:, :, 0] for g in G]                    # (n, 2) each
+            # rates of the quadratic through the three samples (see quadratic_rates)
+            T = np.array([[1.0, 0.0, 0.0],
+                          [-3.0 / hs, 4.0 / hs, -1.0 / hs],
+                          [4.0 / hs**2, -8.0 / hs**2, 4.0 / hs**2]])
+            W = np.einsum("ik,ins->kns", T, np.array(G))   # (3, n, 2)
+            P = (Phi, W)
             if len(self._props) > 32:
                 self._props.clear()
             self._props[hs] = P
         return P
 
-    def _modal_force(self, x, F, mask):
-        """Modal generalized force ``V^T Q`` for contacts at ``x`` with forces ``F``."""
-        Phi = self._basis.phi(x)                       # (nc, n), unmasked (phi is 0 at supports)
-        return -(Phi @ self._V).T @ np.where(mask, F, 0.0)
-
     def _pieces(self, x, v, h):
+        """Substeps ``(start, length)`` of a step ``h``: split where a contact enters or
+        leaves the span, then short enough for :data:`SUBSTEP_PHASE`."""
         L = self._p["L"]
         cuts = [0.0, h]
-        for xj, vj in zip(x, v, strict=True):
+        for xj, vj in zip(x.tolist(), v.tolist(), strict=True):
             if vj != 0.0:
                 for xe in (0.0, L):
                     tc = (xe - xj) / vj
                     if 1e-12 * h < tc < h * (1.0 - 1e-12):
                         cuts.append(tc)
-        cuts = sorted(cuts)
+        cuts.sort()
         vmax = float(np.max(np.abs(v))) if len(v) else 0.0
         hs_max = SUBSTEP_PHASE / (self._kappa * vmax) if vmax > 0 else math.inf
+        out = []
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             m = max(1, math.ceil((b - a) / hs_max))
             hs = (b - a) / m
-            for i in range(m):
-                yield a + i * hs, hs
+            out.extend((a + i * hs, hs) for i in range(m))
+        return out
 
     def _step(self, h: float):
         nc = self.nc
         x, v, F, dF, d2F = (self._in[i * nc:(i + 1) * nc].copy() for i in range(5))
         L = self._p["L"]
         eta = self._eta
+        V, basis = self._V, self._basis
         for a, hs in self._pieces(x, v, h):
-            mask = on_span(x + v * (a + 0.5 * hs), L)
-            Q = []
-            for tau in (a, a + 0.5 * hs, a + hs):
-                Q.append(self._modal_force(x + v * tau, F + dF * tau + 0.5 * d2F * tau * tau,
-                                           mask))
-            p0, p1, p2 = quadratic_rates(Q[0], Q[1], Q[2], hs)
-            Phi, G0, G1, G2 = self.propagator(hs)
-            eta = (np.einsum("nij,nj->ni", Phi, eta) + G0 * p0[:, None] + G1 * p1[:, None]
-                   + G2 * p2[:, None])
+            tau = np.array([a, a + 0.5 * hs, a + hs])[:, None]            # (3, 1)
+            mask = on_span(x + v * (a + 0.5 * hs), L)                      # whole substep
+            xs = x + v * tau                                               # (3, nc)
+            Fs = np.where(mask, F + dF * tau + 0.5 * d2F * tau * tau, 0.0)
+            # phi is 0 at both supports, so the samples need no mask of their own
+            PV = (basis.phi(xs.ravel()) @ V).reshape(3, nc, -1)            # (3, nc, n)
+            Q = -np.einsum("kcn,kc->kn", PV, Fs)                           # modal force
+            Phi, W = self.propagator(hs)
+            eta = np.einsum("nij,nj->ni", Phi, eta) + np.einsum("kns,kn->ns", W, Q)
         self._eta = eta
         # inputs not set again continue along their polynomial
         self._in[:nc] = x + v * h
@@ -183,28 +190,25 @@ class VbfmuBridge(VbfmuSlave):
     def _compute_outputs(self):
         nc, L = self.nc, self._p["L"]
         x, v, F = self._in[:nc], self._in[nc:2 * nc], self._in[2 * nc:3 * nc]
-        V = self._V
-        q, qd = V @ self._eta[:, 0], V @ self._eta[:, 1]
+        V, eta = self._V, self._eta
         mask = on_span(x, L)[:, None]
         phi, dphi, d2phi = (np.where(mask, r, 0.0) for r in self._basis.eval_all(x))
-        etadd = -(phi @ V).T @ F - self._cm * self._eta[:, 1] - self._w2 * self._eta[:, 0]
-        qdd = V @ etadd
-        w, dw_dt = phi @ q, phi @ qd
-        slope, dslope_dt, curv = dphi @ q, dphi @ qd, d2phi @ q
-        der_w = dw_dt + v * slope
+        etadd = -(phi @ V).T @ F - self._cm * eta[:, 1] - self._w2 * eta[:, 0]
+        Y = V @ np.column_stack((eta, etadd))              # columns q, qd, qdd
+        R = phi @ Y                                        # w, dw/dt, phi qdd
+        D = dphi @ Y[:, :2]                                # slope, d(slope)/dt
+        w, dw_dt, acc = R[:, 0], R[:, 1], R[:, 2]
+        der_w = dw_dt + v * D[:, 0]
         if self._p["convective"]:
-            wd = dw_dt + v * slope
-            der_wd = phi @ qdd + 2.0 * v * dslope_dt + v * v * curv
+            wd = der_w
+            der_wd = acc + 2.0 * v * D[:, 1] + v * v * (d2phi @ Y[:, 0])
         else:
             wd = dw_dt
-            der_wd = phi @ qdd + v * dslope_dt
+            der_wd = acc + v * D[:, 1]
         out = self._out
-        for j in range(nc):
-            out[f"w_{j + 1}"] = float(w[j])
-            out[f"wd_{j + 1}"] = float(wd[j])
-            out[f"der_w_{j + 1}"] = float(der_w[j])
-            out[f"der_wd_{j + 1}"] = float(der_wd[j])
-        out["w_mid"] = float(self._phi_mid @ q)
-        for i in range(self.n):
-            out[f"q{i + 1}"] = float(q[i])
-            out[f"qd{i + 1}"] = float(qd[i])
+        for j, (a, b, c, d) in enumerate(zip(w.tolist(), wd.tolist(), der_w.tolist(),
+                                             der_wd.tolist(), strict=True), start=1):
+            out[f"w_{j}"], out[f"wd_{j}"], out[f"der_w_{j}"], out[f"der_wd_{j}"] = a, b, c, d
+        out["w_mid"] = float(self._phi_mid @ Y[:, 0])
+        for i, (qi, qdi) in enumerate(Y[:, :2].tolist(), start=1):
+            out[f"q{i}"], out[f"qd{i}"] = qi, qdi

@@ -160,34 +160,40 @@ class LinearVehicleSlave(VbfmuSlave):
         self._imp_seen = np.zeros(self.nc)
 
     def propagator(self, h: float):
-        """``(Phi, G)`` of one step ``h``: ``z(h) = Phi z + G [p0; p1; p2]`` (cached)."""
+        """``(Phi, G)`` of one step ``h``: ``z(h) = Phi z + G [p0; p1; p2]`` (cached).
+
+        ``p0 = [w; wd]``, ``p1 = [der_w; der_wd]``, ``p2 = [der2_w; der2_wd]``.
+        """
         P = self._props.get(h)
         if P is None:
             Phi, G = poly_input_propagator(self._A, self._B, h, order=2)
-            P = (Phi, np.hstack(G))
+            nc = self.nc
+            # inputs continue along their polynomials: [w, wd, dw, dwd] <- Adv [p0; p1; p2]
+            Adv = np.zeros((4 * nc, 6 * nc))
+            E = np.eye(2 * nc)
+            Adv[:2 * nc] = np.hstack([E, h * E, 0.5 * h * h * E])
+            Adv[2 * nc:] = np.hstack([0 * E, E, h * E])
+            P = (Phi, np.hstack(G), np.hstack([Phi, *G]), Adv)
             if len(self._props) > 16:
                 self._props.clear()
             self._props[h] = P
-        return P
+        return P[0], P[1]
 
     def _step(self, h: float):
         nc, nv = self.nc, self.nv
         imp = self._in[6 * nc:7 * nc]
-        new = (imp != self._imp_seen) & (imp != 0.0)
         z = self._z
-        if new.any():
+        if (imp != self._imp_seen).any():
+            new = (imp != self._imp_seen) & (imp != 0.0)
             z = z.copy()
             z[nv:] += self._jump @ np.where(new, imp, 0.0)
-        self._imp_seen = imp.copy()
-        Phi, G = self.propagator(h)
+            self._imp_seen = imp.copy()
+        self.propagator(h)
+        _, _, PG, Adv = self._props[h]
         p = self._in[:6 * nc]
-        self._z = Phi @ z + G @ p
+        self._z = PG @ np.concatenate((z, p))
         # inputs not set again continue along their polynomial
-        w, wd, dw, dwd, d2w, d2wd = (self._in[i * nc:(i + 1) * nc].copy() for i in range(6))
-        self._in[:nc] = w + h * dw + 0.5 * h * h * d2w
-        self._in[nc:2 * nc] = wd + h * dwd + 0.5 * h * h * d2wd
-        self._in[2 * nc:3 * nc] = dw + h * d2w
-        self._in[3 * nc:4 * nc] = dwd + h * d2wd
+        self._in[:4 * nc] = Adv @ p
 
     def _compute_outputs(self):
         nc, nv = self.nc, self.nv

@@ -242,7 +242,7 @@ class VbfmuSlave(Fmi2Slave):
         return [self._in_names[i] for i in np.flatnonzero(bad)]
 
     def do_step(self, current_time: float, step_size: float) -> bool:
-        bad = self.bad_inputs()
+        bad = [] if np.isfinite(self._in).all() else self.bad_inputs()
         if bad:
             vals = ", ".join(f"{n} = {float(self._in[self._in_names.index(n)])!r}"
                              for n in bad)

@@ -115,3 +115,25 @@ def test_seed_bridge_two_forces_match_direct_modal_integration(seed_fmus):
         assert np.abs(res[f"q{i + 1}"] - q[:, i]).max() < 1e-8 * scale
     w1 = np.array([b.phi(V * tt) @ qq for tt, qq in zip(res["time"], q, strict=True)])
     assert np.abs(res["w_1"] - w1).max() < 1e-8 * np.abs(w1).max()
+
+
+@pytest.mark.parametrize("convective", [False, True])
+def test_rate_outputs_are_the_time_derivatives_of_the_outputs(ss_bridge, convective):
+    """der_w_j is dw_j/dt along the moving contact (central differences of w_j), der_wd_j
+    is d(wd_j)/dt; with the convective term wd_j is the total derivative der_w_j."""
+    path, sv = ss_bridge
+    h, T = 2e-3, 6.0
+    t = np.linspace(0.0, T, 3)
+    res = simulate_fmu(str(path), start_time=0.0, stop_time=T, step_size=h, output_interval=h,
+                       start_values=dict(sv, convective=convective),
+                       input=_table(t, x_1=20.0 + V * t, v_1=V, F_1=F0),
+                       output=["w_1", "wd_1", "der_w_1", "der_wd_1"])
+    i = slice(1, -1)
+    fd_w = (res["w_1"][2:] - res["w_1"][:-2]) / (2 * h)
+    fd_wd = (res["wd_1"][2:] - res["wd_1"][:-2]) / (2 * h)
+    assert np.abs(res["der_w_1"][i] - fd_w).max() < 1e-4 * np.abs(fd_w).max()
+    assert np.abs(res["der_wd_1"][i] - fd_wd).max() < 1e-3 * np.abs(fd_wd).max()
+    if convective:
+        assert np.array_equal(res["wd_1"], res["der_w_1"])
+    else:  # the seed's damper velocity drops v dw/dx: a clearly different signal
+        assert np.abs(res["wd_1"] - res["der_w_1"]).max() > 1e-2 * np.abs(fd_w).max()

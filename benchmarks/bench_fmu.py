@@ -1,0 +1,156 @@
+"""Benchmark of the FMUs: microseconds per doStep through ``fmpy.fmi2.FMU2Slave``.
+
+For the seed car and the seed bridge (3 cosine modes, 2 contacts; and a 50-mode bridge),
+measured in the same process:
+
+* ``fmu``      - one fmi2DoStep through fmpy's FMU2Slave (ctypes -> pythonfmu -> Python);
+* ``exchange`` - one full communication step: setReal of the coupling inputs, doStep,
+  getReal of the coupling outputs (what a master pays per FMU and step);
+* ``direct``   - the same model class's ``do_step`` called in Python (no FMI layer);
+* ``numpy``    - the bare numpy update of the same physics (the baseline).
+
+Run: ``.venv/bin/python benchmarks/bench_fmu.py [--steps 4000]``. Prints a table; the
+figures go into the README section "FMUs".
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(REPO / "tests"))
+
+from fmu_helpers import Slave, seed_scenario  # noqa: E402
+
+from vbfmu.fmu import bridge_start_values, ensure_fmus, vehicle_start_values  # noqa: E402
+from vbfmu.fmu import structure as st  # noqa: E402
+
+H = 1e-3
+
+
+def per_call(fn, n: int, repeat: int = 3) -> float:
+    """Best mean time of ``fn(k)`` over ``n`` calls [us]."""
+    best = np.inf
+    for r in range(repeat):
+        t = time.perf_counter()
+        for k in range(n):
+            fn(r * n + k)
+        best = min(best, (time.perf_counter() - t) / n)
+    return best * 1e6
+
+
+def bench_vehicle(sc, path, n):
+    from models.vbfmu_vehicle_rigid_2dof import VbfmuVehicleRigid2Dof
+
+    sv = vehicle_start_values(sc)
+    ins = [f"{p}_{j}" for p in ("w", "wd", "der_w", "der_wd") for j in (1, 2)]
+    outs = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in (1, 2)]
+    s = Slave(path, "bench_car", sv)
+    vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
+    vals = [1e-4] * len(ins)
+    fmu = per_call(lambda k: s.fmu.doStep(k * H, H), n)
+
+    def exchange(k):
+        s.fmu.setReal(vin, vals)
+        s.fmu.doStep(k * H, H)
+        s.fmu.getReal(vout)
+
+    exch = per_call(exchange, n)
+    s.close()
+    structure, _ = st.vehicle_structure(sc)
+    d = VbfmuVehicleRigid2Dof(instance_name="bench", structure=structure)
+    for name, v in sv.items():
+        d._p[name] = float(v) if not isinstance(v, bool) else v
+    d.exit_initialization_mode()
+    direct = per_call(lambda k: d.do_step(k * H, H), n)
+    Phi, G = d.propagator(H)
+    z, p = d._z.copy(), np.full(G.shape[1], 1e-4)
+
+    def bare(k):
+        nonlocal z
+        z = Phi @ z + G @ p
+
+    return fmu, exch, direct, per_call(bare, n)
+
+
+def bench_bridge(sc, path, n):
+    from models.vbfmu_bridge import VbfmuBridge
+
+    bv = bridge_start_values(sc)
+    nc = sc.vehicle.nc
+    ins = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in range(1, nc + 1)]
+    outs = [f"{p}_{j}" for p in ("w", "wd", "der_w", "der_wd") for j in range(1, nc + 1)]
+    vals = [100.0, 104.5, 18.0, 18.0, 1e4, 1e4, 0.0, 0.0]
+    s = Slave(path, "bench_bridge", bv)
+    s.set(dict(zip(ins, vals, strict=True)))
+    vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
+    fmu = per_call(lambda k: s.fmu.doStep(k * H, H), n)
+
+    def exchange(k):
+        s.fmu.setReal(vin, vals)
+        s.fmu.doStep(k * H, H)
+        s.fmu.getReal(vout)
+
+    exch = per_call(exchange, n)
+    s.close()
+    structure, _ = st.bridge_structure(sc)
+    d = VbfmuBridge(instance_name="bench", structure=structure)
+    for name, v in bv.items():
+        d._p[name] = v
+    d.exit_initialization_mode()
+    for name, v in zip(ins, vals, strict=True):
+        d._in[d._in_names.index(name)] = v
+    direct = per_call(lambda k: d.do_step(k * H, H), n)
+    # bare numpy: the same substep (modal force at 3 points, exact modal update)
+    Phi, W = d.propagator(H)
+    V, basis = d._V, d._basis
+    x = np.array(vals[:nc])
+    F = np.array(vals[2 * nc:3 * nc])
+    tau = np.array([0.0, 0.5 * H, H])[:, None]
+    eta = np.zeros((d.n, 2))
+
+    def bare(k):
+        nonlocal eta
+        xs = x + 18.0 * tau
+        PV = (basis.phi(xs.ravel()) @ V).reshape(3, nc, -1)
+        Q = -np.einsum("kcn,kc->kn", PV, np.broadcast_to(F, (3, nc)))
+        eta = np.einsum("nij,nj->ni", Phi, eta) + np.einsum("kns,kn->ns", W, Q)
+
+    return fmu, exch, direct, per_call(bare, n)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=4000, help="doSteps per measurement")
+    args = ap.parse_args(argv)
+    n = args.steps
+    rows = []
+    with tempfile.TemporaryDirectory() as td:
+        sc = seed_scenario()
+        fmus = ensure_fmus(sc, td)
+        rows.append(("car rigid_2dof", *bench_vehicle(sc, fmus["vehicle"], n)))
+        rows.append(("bridge n=3 cosine, 2 contacts", *bench_bridge(sc, fmus["bridge"], n)))
+        sc50 = seed_scenario(bridge={"L": 400.0, "rho": 800.0, "EI": 7e8, "n_modes": 50,
+                                     "support": "simply-supported", "basis": "sine"})
+        p50 = ensure_fmus(sc50, td)["bridge"]
+        rows.append(("bridge n=50 sine, 2 contacts", *bench_bridge(sc50, p50, n)))
+    print(f"python {platform.python_version()}, numpy {np.__version__}, "
+          f"{platform.machine()}, h = {H} s, {n} steps, best of 3")
+    print("| FMU | doStep [us] | set+doStep+get [us] | direct do_step [us] "
+          "| bare numpy [us] | doStep / numpy |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, fmu, exch, direct, bare in rows:
+        print(f"| {name} | {fmu:.1f} | {exch:.1f} | {direct:.1f} | {bare:.1f} "
+              f"| {fmu / bare:.1f}x |")
+
+
+if __name__ == "__main__":
+    main()
