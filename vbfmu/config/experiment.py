@@ -121,15 +121,24 @@ class MonolithicConfig(Strict):
 
 
 class MasterConfig(Strict):
-    algorithm: str = "gauss-seidel"
+    """Co-simulation master settings (see vbfmu.cosim)."""
+
+    algorithm: Literal["gauss-seidel", "jacobi", "iterative"] = Field(
+        "gauss-seidel", description="coupling algorithm (vbfmu.cosim.ALGORITHMS)")
     step: Positive = Field(1e-3, description="communication step h [s]")
     extrapolation: int = Field(1, ge=0, le=2, description="input extrapolation order")
     iterations: int = Field(3, ge=1, le=100, description="max iterations (iterative scheme)")
     iteration_tol: Positive = Field(1e-10, description="relative fixed-point tolerance")
+    use_rates: bool = Field(True, description="extrapolate with the rates the FMUs output "
+                            "(false: finite differences of past outputs)")
 
 
 class CompareConfig(Strict):
-    """Tolerances for ``vbfmu compare``: max abs error relative to the channel's peak."""
+    """Tolerances for ``vbfmu compare``: max abs error relative to the channel's peak.
+
+    Keys are channel names or shell-style patterns (``vehicle.*``); a channel takes the
+    tolerance of its exact name, else of the longest matching pattern.
+    """
 
     tolerance: dict[str, Positive] = Field(default_factory=dict)
 
