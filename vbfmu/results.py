@@ -173,10 +173,17 @@ class atomic_write:
     def __exit__(self, exc_type, exc, tb):
         self._fh.close()
         if exc_type is None:
+            os.chmod(self._tmp, 0o666 & ~_umask())  # mkstemp makes 0600; honour the umask
             os.replace(self._tmp, self.path)
         else:
             os.unlink(self._tmp)
         return False
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _jsonable(o):
