@@ -88,3 +88,46 @@ def test_car_and_bridge_fmus_run_with_only_numpy(seed_fmus, numpy_only_python):
     refb = _inprocess(fmus["bridge"], steps, h, bstart, bouts, series)
     assert np.allclose(gotb, refb, rtol=1e-12, atol=1e-18)
     assert np.abs(gotb[:, 0]).max() > 0
+
+
+def test_car_fmu_runs_in_a_native_host_with_libpython_preloaded(seed_fmus, numpy_only_python,
+                                                               tmp_path):
+    """What the README tells users of non-Python FMI tools: preload libpython and put a
+    numpy on PYTHONPATH. The host is a 60-line C program (compiled here if gcc exists)."""
+    import os
+    import shutil as sh
+    import sysconfig
+    import zipfile
+
+    from fmpy import read_model_description
+
+    from vbfmu.fmu import vehicle_start_values
+
+    gcc = sh.which("gcc") or sh.which("cc")
+    libpython = Path(sysconfig.get_config_var("LIBDIR") or "") / (
+        sysconfig.get_config_var("INSTSONAME") or "")
+    if gcc is None or not libpython.is_file():
+        pytest.skip("needs a C compiler and a shared libpython")
+    exe = tmp_path / "host"
+    subprocess.run([gcc, "-O1", "-o", str(exe), str(HOST.with_name("fmu_native_host.c")),
+                    "-ldl"], check=True)
+    sc, fmus = seed_fmus
+    d = tmp_path / "car"
+    zipfile.ZipFile(fmus["vehicle"]).extractall(d)
+    md = read_model_description(str(fmus["vehicle"]))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    sv = {k: v for k, v in vehicle_start_values(sc).items() if not isinstance(v, bool)}
+    outs = ["y1", "y2", "F_1"]
+    steps, h = 100, 1e-3
+    site = subprocess.run([str(numpy_only_python), "-c",
+                           "import numpy, os; print(os.path.dirname(os.path.dirname("
+                           "numpy.__file__)))"], capture_output=True, text=True, check=True)
+    env = {"PATH": os.environ.get("PATH", ""), "LD_PRELOAD": str(libpython),
+           "PYTHONPATH": site.stdout.strip()}
+    args = [str(exe), str(d), md.coSimulation.modelIdentifier, md.guid, str(steps), repr(h),
+            *[f"{vr[k]}={v!r}" for k, v in sv.items()], "--", *[str(vr[n]) for n in outs]]
+    r = subprocess.run(args, capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    got = np.array([[float(x) for x in line.split()] for line in r.stdout.splitlines()])
+    assert np.allclose(got, _inprocess(fmus["vehicle"], steps, h, vehicle_start_values(sc),
+                                       outs), rtol=1e-12, atol=1e-15)

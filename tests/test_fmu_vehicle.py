@@ -104,3 +104,48 @@ def test_impulse_is_one_velocity_jump_at_the_start_of_the_next_step(seed_vehicle
     finally:
         s.close()
     assert abs(jump[3]) > 10.0  # the seed's jump is large (tens of m/s): a real check
+
+
+def test_polynomial_ground_input_is_integrated_exactly(seed_vehicle_fmu):
+    """Ground motion under both contacts quadratic in time, set once at t = 0 (value,
+    rate, second rate; the FMU continues each input along its polynomial), against
+    solve_ivp on M u'' + Ct u' + Kt u = k w + c wd with the same polynomial."""
+    from fmu_helpers import Slave
+    from scipy.integrate import solve_ivp
+
+    from vbfmu.fmu import vehicle_start_values
+
+    sc, path = seed_vehicle_fmu
+    sv = vehicle_start_values(sc)
+    w0, w1, w2 = np.array([1e-3, -2e-3]), np.array([4e-3, 1e-3]), np.array([-2e-2, 3e-2])
+    s = Slave(path, "poly", sv)
+    try:
+        s.set({"w_1": w0[0], "w_2": w0[1], "wd_1": w1[0], "wd_2": w1[1],
+               "der_w_1": w1[0], "der_w_2": w1[1], "der_wd_1": w2[0], "der_wd_2": w2[1],
+               "der2_w_1": w2[0], "der2_w_2": w2[1]})
+        h, n = 2e-3, 250
+        got = []
+        for k in range(n):
+            s.fmu.doStep(k * h, h)
+            got.append(s.get(["y1", "y2", "F_1", "F_2"]))
+        got = np.array(got)
+    finally:
+        s.close()
+    M, Ct, Kt = sc.vehicle.rigid_ground_matrices()
+    kt, ct = sc.vehicle.k_tire, sc.vehicle.c_tire
+
+    def ground(t):
+        return w0 + w1 * t + w2 * t * t / 2, w1 + w2 * t
+
+    def rhs(t, z):
+        w, wd = ground(t)
+        return np.r_[z[2:], np.linalg.solve(M, kt * w + ct * wd - Ct @ z[2:] - Kt @ z[:2])]
+
+    tt = h * np.arange(1, n + 1)
+    z0 = np.r_[sc.u0, sc.ud0]
+    sol = solve_ivp(rhs, (0, tt[-1]), z0, method="DOP853", rtol=1e-12, atol=1e-14, t_eval=tt)
+    y = sol.y[:2].T
+    assert np.abs(got[:, :2] - y).max() < 1e-9 * np.abs(y).max()
+    w, wd = ground(tt[:, None])
+    F = -kt * (y - w) - ct * (sol.y[2:].T - wd)       # compression positive
+    assert np.abs(got[:, 2:] - F).max() < 1e-8 * np.abs(F).max()
