@@ -1,0 +1,79 @@
+"""``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment.
+
+Writes ``DIR/results.csv`` (time-first named channels, the same columns for both solvers),
+``DIR/summary.json`` (solver, status, wall time, counters, peaks, DAF) and the plots.
+Exit status: 0 success, 1 the run failed or stopped early (files are marked so), 2 bad
+input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="run an experiment with the co-simulation or the monolithic solver",
+        description=(
+            "Run the experiment with the solver named in its YAML ('solver:') or with "
+            "--solver. Writes DIR/results.csv, DIR/summary.json and plots (bridge deflection "
+            "at t = k dt, vehicle response, contact forces, a GIF of the crossing). "
+            "DIR defaults to results/<experiment name>/."
+        ),
+        epilog="example: vbfmu run experiments/seed_bridge.yaml --solver monolithic",
+    )
+    p.add_argument("experiment", help="experiment YAML file")
+    p.add_argument("--solver", choices=("cosim", "monolithic"), default=None,
+                   help="override the experiment's 'solver'")
+    p.add_argument("--out", metavar="DIR", default=None,
+                   help="output directory (default results/<name>/)")
+    p.add_argument("--rtol", type=float, default=None,
+                   help="monolithic: relative tolerance (default monolithic.rtol)")
+    p.add_argument("--atol", type=float, default=None,
+                   help="monolithic: absolute tolerance (default monolithic.atol)")
+    p.add_argument("--method", default=None, choices=("DOP853", "RK45", "Radau", "LSODA"),
+                   help="monolithic: integration method (default monolithic.method)")
+    p.add_argument("--no-plots", action="store_true", help="skip figures and GIF")
+    p.add_argument("--quiet", action="store_true", help="no progress and no report")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..config import load_experiment
+    from ..errors import ConfigError, VbfmuError
+    from ..output import write_run
+    from ..scenario import build_scenario
+
+    exp = load_experiment(args.experiment)
+    solver = args.solver or exp.solver
+    scenario = build_scenario(exp)
+    if solver == "monolithic":
+        from ..monolithic import solve_monolithic
+
+        result = solve_monolithic(scenario, rtol=args.rtol, atol=args.atol, method=args.method)
+    else:
+        if any(v is not None for v in (args.rtol, args.atol, args.method)):
+            raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
+                              exp.source, "solver")
+        try:
+            from ..cosim import run_cosim
+        except ImportError as exc:
+            raise VbfmuError(f"co-simulation solver not available ({exc}); "
+                             "use --solver monolithic") from None
+        result = run_cosim(scenario, progress=False if args.quiet else None)
+
+    out = Path(args.out) if args.out else Path("results") / scenario.name
+    paths = write_run(result, scenario, out, plots=not args.no_plots)
+    if not args.quiet:
+        c = result.counters
+        counters = ", ".join(f"{k} {v}" for k, v in c.items())
+        wall = result.info.get("wall_time_s")
+        wall_s = f" in {wall:.3g} s" if isinstance(wall, float) else ""
+        print(f"{scenario.name}: {result.solver} {result.status}{wall_s} ({counters})")
+        print("wrote " + ", ".join(str(p) for p in paths))
+    if not result.success:
+        print(f"vbfmu: error: run {result.status}: {result.message}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,109 @@
+"""Write one run to a directory: ``results.csv``, ``summary.json`` and the plots.
+
+Both solvers' results go through :func:`write_run`, so a co-simulation and a monolithic
+run of the same experiment produce the same files with the same columns.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .results import write_json
+
+
+def static_midspan(scenario, t) -> np.ndarray:
+    """Static mid-span deflection [m] under the vehicle's constant loads (preloads and,
+    with gravity, the weights) placed where the contacts are at times ``t`` [s].
+
+    ``w_st(t) = -phi(L/2) K_b^-1 sum_j phi(x_j(t))^T P_j``, in the same basis as the run
+    (the static limit of the dynamic solution).
+    """
+    from .physics.coupled import CoupledModel
+
+    model = CoupledModel.from_scenario(scenario)
+    br = scenario.bridge
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    Qb = np.zeros((t.size, br.n))
+    for j in range(model.nc):
+        x = model.x_ref0 + model.offsets[j] + model.v * t
+        Phi, _ = model.rows(x)
+        Qb -= Phi * model.P[j]
+    q_st = np.linalg.solve(br.K, Qb.T).T
+    return q_st @ br.basis.phi(0.5 * br.params.L)
+
+
+def dynamic_amplification(result, scenario) -> dict | None:
+    """Dynamic amplification factor of the mid-span deflection, or None when the vehicle
+    puts no constant load on the bridge (no gravity, no preloads) or there is no bridge.
+
+    ``DAF = max_t |w_mid(t)| / max_t |w_st(t)|`` with :func:`static_midspan` evaluated at
+    the contact positions of every output time.
+    """
+    from .physics.coupled import CoupledModel
+
+    if scenario.bridge is None or result.time.size == 0 or "bridge.w_mid" not in result.channels:
+        return None
+    P = CoupledModel.from_scenario(scenario).P
+    if not np.any(P):
+        return None
+    w_st = static_midspan(scenario, result.time)
+    st = float(np.max(np.abs(w_st)))
+    dyn = float(np.max(np.abs(result["bridge.w_mid"])))
+    return {"w_mid_max_abs_m": dyn, "w_mid_static_max_abs_m": st,
+            "DAF": dyn / st if st > 0 else float("nan")}
+
+
+def run_summary(result, scenario) -> dict:
+    """``result.summary()`` plus the experiment, wall time and DAF (when loads are on)."""
+    s = result.summary()
+    s = {"experiment": scenario.name, "source": getattr(scenario.exp, "source", None),
+         **s}
+    s["wall_time_s"] = float(result.info.get("wall_time_s", s.get("wall_time_s", float("nan"))))
+    s["options"] = {"gravity": bool(scenario.gravity),
+                    "convective_terms": bool(scenario.convective),
+                    "bridge_damping_ratio": (scenario.bridge.params.zeta
+                                             if scenario.bridge is not None else None)}
+    if scenario.bridge is not None:
+        p = scenario.bridge.params
+        s["bridge"] = {"support": p.support, "basis": p.basis, "n_modes": p.n, "L_m": p.L}
+    s["vehicle"] = {"type": scenario.vehicle.name, "speed_m_s": scenario.speed}
+    if scenario.impulse is not None:
+        imp = scenario.impulse
+        s["impulse"] = {"t_s": imp.t, "I0_Ns": imp.I0,
+                        "contact": scenario.vehicle.contacts[imp.contact].name}
+    daf = dynamic_amplification(result, scenario)
+    if daf is not None:
+        s["dynamic_amplification"] = daf
+    return s
+
+
+def write_run(result, scenario, out_dir, plots: bool = True) -> list[Path]:
+    """Write ``results.csv``, ``summary.json`` and (for a successful run) the plots.
+
+    Parameters
+    ----------
+    result : vbfmu.results.SimulationResult
+    scenario : vbfmu.scenario.Scenario
+    out_dir : str or Path
+        Created if missing.
+    plots : bool
+        Also write the figures and the GIF (:func:`vbfmu.plots.plot_run`).
+
+    Returns
+    -------
+    list of Path
+        The files written. A run that did not succeed still gets its CSV (its first line
+        says ``# status: ...``) and summary (``status`` field), but no plots, so nothing
+        looks complete that is not.
+    """
+    d = Path(out_dir)
+    csv_path, _ = result.write(d)
+    json_path = write_json(d / "summary.json", run_summary(result, scenario))
+    paths = [csv_path, json_path]
+    if plots and result.success:
+        from .plots import plot_run
+
+        paths += plot_run(result, scenario, d)
+    return paths
