@@ -223,7 +223,7 @@ class VbfmuSlave(Fmi2Slave):
         try:
             self._ensure_setup()
         except ValueError as exc:
-            self._fail(f"invalid parameter: {exc}")
+            self._fail(f"invalid parameter ({exc})" if "parameter" not in str(exc) else str(exc))
         self._init_state()
         self._initialized = True
         self._dirty = True
