@@ -80,6 +80,36 @@ class FrequencyResponseConfig(Strict):
         return self
 
 
+class SweepConfig(Strict):
+    """Speed sweep with dynamic amplification factors (``vbfmu sweep``, vbfmu.analysis.sweep).
+
+    Each speed is one monolithic run with the end time derived from the speed: ``window``
+    ``on_span`` ends when the front contact reaches x = L (the seed's interval), ``exit``
+    when the last contact leaves the span; ``free_vibration`` adds that many fundamental
+    periods of the bridge after it.
+    """
+
+    speeds: Grid = Field(description="vehicle speeds [m/s]")
+    responses: list[Literal["w_mid", "w_contact", "contact_force"]] = Field(
+        default_factory=lambda: ["w_mid", "w_contact", "contact_force"], min_length=1,
+        description="DAFs to report: mid-span deflection, deflection under the contacts, "
+                    "contact force / static weight")
+    window: Literal["on_span", "exit"] = "on_span"
+    free_vibration: NonNegative = Field(0.0, description="extra time after the window, "
+                                        "in fundamental periods 1/f1 of the bridge [-]")
+    points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
+                                   "shortest natural period (bridge model, vehicle)")
+    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "LSODA"
+    rtol: Positive = Field(1e-8, lt=1.0)
+    atol: Positive = Field(1e-12)
+
+    @model_validator(mode="after")
+    def _unique(self):
+        if len(set(self.responses)) != len(self.responses):
+            raise ValueError("responses must not repeat")
+        return self
+
+
 class OptionsConfig(Strict):
     """Physics options; each off where the seed has it off."""
 
@@ -155,6 +185,7 @@ class Experiment(Strict):
     events: EventsConfig = EventsConfig()
     time: TimeConfig = TimeConfig()
     frequency_response: FrequencyResponseConfig | None = None
+    sweep: SweepConfig | None = None
     solver: Literal["cosim", "monolithic"] = "cosim"
     monolithic: MonolithicConfig = MonolithicConfig()
     master: MasterConfig = MasterConfig()
