@@ -27,8 +27,8 @@ time:
 solver: monolithic
 monolithic:
   method: DOP853
-  rtol: 1.0e-8
-  atol: 1.0e-11
+  rtol: 1.0e-7     # ample for comfort figures (a_w to ~1e-4), and 5x faster than 1e-9
+  atol: 1.0e-10
 master:
   algorithm: gauss-seidel
   step: 1.0e-3

@@ -133,3 +133,22 @@ def test_comfort_outputs_hook_writes_the_psd(tmp_path):
     # the PSD holds the sine's variance A^2 / 2 (Hann-window leakage stays in nearby bins)
     assert _trap(G, f) == pytest.approx(A**2 / 2, rel=0.01)
     assert f[np.argmax(G)] == pytest.approx(f0, abs=0.2)
+
+
+def test_vbfmu_run_puts_comfort_in_the_summary(tmp_path):
+    """The run output hook: ``vbfmu run`` on a rigid road writes the comfort summary."""
+    import json
+
+    from vbfmu.cli import main
+
+    text = open("experiments/quarter_car_iso_road.yaml").read()
+    assert "t_end: 20.0" in text
+    p = tmp_path / "qc.yaml"
+    p.write_text(text.replace("t_end: 20.0", "t_end: 2.0"))
+    out = tmp_path / "out"
+    assert main(["run", str(p), "--solver", "monolithic", "--out", str(out), "--no-plots",
+                 "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())["comfort"]
+    assert s["dof"] == "zs" and s["fs"] == pytest.approx(500.0)
+    assert 0 < s["a_w_rms"] < s["a_rms"] * 1.1 and s["files"] == ["comfort_psd.csv"]
+    assert (out / "comfort_psd.csv").is_file()

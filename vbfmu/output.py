@@ -100,8 +100,15 @@ def write_run(result, scenario, out_dir, plots: bool = True) -> list[Path]:
     """
     d = Path(out_dir)
     csv_path, _ = result.write(d)
-    json_path = write_json(d / "summary.json", run_summary(result, scenario))
-    paths = [csv_path, json_path]
+    summary = run_summary(result, scenario)
+    extra = []
+    if result.success and scenario.vehicle.nv:  # ride comfort of the body (ISO 2631-1 Wk)
+        from .analysis.comfort import write_comfort_outputs
+
+        summary["comfort"] = write_comfort_outputs(result, scenario, d, plot=plots)
+        extra = [d / f for f in summary["comfort"].get("files", [])]
+    json_path = write_json(d / "summary.json", summary)
+    paths = [csv_path, json_path, *extra]
     if plots and result.success:
         from .plots import plot_run
 
