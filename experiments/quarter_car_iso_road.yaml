@@ -27,7 +27,7 @@ time:
 solver: monolithic
 monolithic:
   method: DOP853
-  rtol: 1.0e-7     # ample for comfort figures (a_w to ~1e-4), and 5x faster than 1e-9
+  rtol: 1.0e-7     # ample for comfort figures; 102k f-evals vs 156k at 1e-8
   atol: 1.0e-10
 master:
   algorithm: gauss-seidel
