@@ -135,6 +135,14 @@ class Jacobi(Algorithm):
             self._ground_step(t, t1, co_k)
             c.push_ground(t1)
             return
+        self._plain(t, t1, impulse)
+
+    def _plain(self, t, t1, impulse):
+        """The parallel step (the impulse, if any, set before the doStep)."""
+        c = self.c
+        co_k = c.co
+        if impulse is not None:
+            c.impulse.set(impulse)
         # both take their inputs from the samples at t before either output changes
         c.send_vehicle(t)
         c.send_ground(t, co_k)

@@ -14,10 +14,12 @@ into that polynomial for the next step. The polynomial is always built around th
     order 1:  p(t) = v_n + r_n (t - t_n)                    (Taylor with the FMU's rate)
     order 2:  p(t) = v_n + r_n (t - t_n) + c (t - t_n)^2/2,  c = (r_n - r_p) / (t_n - t_p)
 
+Without rates (``use_rates=False``) order 1 is the secant through the newest two values
+and order 2 the parabola through the newest three.
+
 When the newest sample is at the step's start (``t_n = t_k``) this is extrapolation; when
 it is at the step's end (``t_n = t_k + h``, the second unit of Gauss-Seidel, or an
-iteration) it is interpolation. Without rates (``use_rates=False``) the rates are the
-finite differences of past values instead.
+iteration) it is interpolation.
 
 An event (an impulse, a contact entering or leaving the span) makes the signals or their
 rates jump, so a polynomial through samples on both sides of it is wrong: the master calls
@@ -46,8 +48,8 @@ class SignalHistory:
         values (False).
     """
 
-    __slots__ = ("m", "order", "use_rates", "tn", "vn", "rn", "tp", "vp", "rp", "k",
-                 "_zero")
+    __slots__ = ("m", "order", "use_rates", "tn", "vn", "rn", "tp", "vp", "rp", "tpp",
+                 "vpp", "cn", "k", "_zero")
 
     def __init__(self, m: int, order: int = 1, use_rates: bool = True):
         if order not in ORDERS:
@@ -61,24 +63,36 @@ class SignalHistory:
     def reset(self) -> None:
         """Forget every sample (called at an event)."""
         self.k = 0
-        self.tn = self.tp = float("nan")
-        self.vn = self.rn = self.vp = self.rp = self._zero
+        self.tn = self.tp = self.tpp = float("nan")
+        self.vn = self.rn = self.vp = self.rp = self.vpp = self.cn = self._zero
 
-    def _rate(self, t, values, rates):
+    def _derive(self, rates):
+        """Rate (and, without FMU rates, curvature) of the newest sample."""
         if self.use_rates and rates is not None:
-            return rates
+            self.rn = rates
+            return
+        # finite differences: the line through the newest two values, or the parabola
+        # through the newest three (Newton divided differences, any spacing)
         if self.k >= 2:
-            return (values - self.vp) / (t - self.tp)
-        return self._zero
+            d1 = (self.vn - self.vp) / (self.tn - self.tp)
+            if self.k >= 3:
+                d0 = (self.vp - self.vpp) / (self.tp - self.tpp)
+                self.cn = 2.0 * (d1 - d0) / (self.tn - self.tpp)
+                self.rn = d1 + 0.5 * self.cn * (self.tn - self.tp)
+            else:
+                self.rn = d1
+        else:
+            self.rn = self._zero
 
     def push(self, t: float, values: np.ndarray, rates: np.ndarray | None = None) -> None:
         """Add the sample at time ``t`` [s] (arrays are kept by reference, not copied)."""
         if self.k and not t > self.tn:
             raise ValueError(f"sample time {t!r} is not after the newest one {self.tn!r}")
+        self.tpp, self.vpp = self.tp, self.vp
         self.tp, self.vp, self.rp = self.tn, self.vn, self.rn
         self.k += 1
         self.tn, self.vn = t, values
-        self.rn = self._rate(t, values, rates)
+        self._derive(rates)
 
     def replace_newest(self, t: float, values: np.ndarray,
                        rates: np.ndarray | None = None) -> None:
@@ -86,17 +100,19 @@ class SignalHistory:
         if self.k == 0:
             raise RuntimeError("no sample to replace")
         self.tn, self.vn = t, values
-        self.rn = self._rate(t, values, rates)
+        self._derive(rates)
 
     def effective_order(self) -> int:
         """The order the present samples allow (at most :attr:`order`); -1 if none."""
         if self.k == 0:
             return -1
-        newest_rate = self.use_rates or self.k >= 2
-        previous_rate = (self.use_rates and self.k >= 2) or self.k >= 3
-        if self.order == 0 or not newest_rate:
+        if self.use_rates:
+            have1, have2 = True, self.k >= 2
+        else:
+            have1, have2 = self.k >= 2, self.k >= 3
+        if self.order == 0 or not have1:
             return 0
-        if self.order == 2 and previous_rate:
+        if self.order == 2 and have2:
             return 2
         return 1
 
@@ -115,10 +131,16 @@ class SignalHistory:
             return self.vn, self._zero, self._zero
         dt = tk - self.tn
         if p == 1:
+            rn = self.rn
+            if not self.use_rates and self.k >= 3:  # first order: the secant, not the parabola
+                rn = (self.vn - self.vp) / (self.tn - self.tp)
             if dt == 0.0:
-                return self.vn, self.rn, self._zero
-            return self.vn + self.rn * dt, self.rn, self._zero
-        c = (self.rn - self.rp) / (self.tn - self.tp)
+                return self.vn, rn, self._zero
+            return self.vn + rn * dt, rn, self._zero
+        if self.use_rates:
+            c = (self.rn - self.rp) / (self.tn - self.tp)
+        else:
+            c = self.cn
         if dt == 0.0:
             return self.vn, self.rn, c
         return self.vn + dt * (self.rn + 0.5 * dt * c), self.rn + dt * c, c

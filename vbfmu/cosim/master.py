@@ -318,8 +318,9 @@ class Master:
             raise ConfigError(str(exc), scenario.exp.source if scenario.exp else None,
                               "master.algorithm") from None
         self.progress = progress
-        self.monitor = EnergyMonitor(scenario, self.coupling)
         self._build_points()
+        window = int(min(32, max(1, (len(self.tc) - 1) // 256)))
+        self.monitor = EnergyMonitor(scenario, self.coupling, window)
 
     # -- set-up --------------------------------------------------------------------------
     def _build_points(self):
