@@ -108,8 +108,8 @@ def welch_psd(a, fs: float, segment: float | None = None):
     fs : float
         Sampling rate [Hz].
     segment : float, optional
-        Segment length [s]; default: an eighth of the record, but at least 256 samples
-        (or the whole record if shorter).
+        Segment length [s]; default: a quarter of the record (7 half-overlapping
+        segments), but at least 256 samples (or the whole record if shorter).
 
     Returns
     -------
@@ -123,7 +123,7 @@ def welch_psd(a, fs: float, segment: float | None = None):
     a = np.asarray(a, dtype=float)
     n = a.size
     if segment is None:
-        nper = max(min(256, n), n // 8)
+        nper = max(min(256, n), n // 4)
     else:
         nper = int(round(segment * fs))
     nper = max(8, min(nper, n))
