@@ -16,6 +16,9 @@ MODELS_DIR = Path(__file__).resolve().parents[2] / "models"
 #: vehicle type (experiment ``vehicle.type``) -> model script stem in models/
 VEHICLE_MODELS = {
     "rigid_2dof": "vbfmu_vehicle_rigid_2dof",
+    "sprung_mass": "vbfmu_vehicle_sprung_mass",
+    "quarter_car": "vbfmu_vehicle_quarter_car",
+    "halfcar_5dof": "vbfmu_vehicle_halfcar_5dof",
 }
 
 #: the bridge model script stem
