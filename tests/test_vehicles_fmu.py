@@ -1,18 +1,18 @@
-"""The new vehicle FMUs (sprung_mass, quarter_car, halfcar_5dof) in the co-simulation on a
+"""The new vehicle FMUs (sprung_mass, quarter_car, halfcar_5dof, linear) in the co-simulation on a
 rigid sine road, started on the closed-form steady state, stay on it."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from test_vehicles_monolithic import HALFCAR, QC, _harmonic_response, _scenario
+from test_vehicles_monolithic import HALFCAR, LINEAR3, QC, _harmonic_response, _scenario
 
 pytestmark = pytest.mark.fmu
 
 
 @pytest.mark.parametrize("vehicle", [{"type": "sprung_mass", "m": 400.0, "k": 1.6e5,
-                                      "c": 2e3}, QC, HALFCAR],
-                         ids=["sprung_mass", "quarter_car", "halfcar_5dof"])
+                                      "c": 2e3}, QC, HALFCAR, LINEAR3],
+                         ids=["sprung_mass", "quarter_car", "halfcar_5dof", "linear"])
 def test_vehicle_fmu_steady_state_on_a_sine_road(vehicle, fmu_dir):
     from vbfmu.cosim import run_cosim
 

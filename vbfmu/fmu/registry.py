@@ -19,6 +19,7 @@ VEHICLE_MODELS = {
     "sprung_mass": "vbfmu_vehicle_sprung_mass",
     "quarter_car": "vbfmu_vehicle_quarter_car",
     "halfcar_5dof": "vbfmu_vehicle_halfcar_5dof",
+    "linear": "vbfmu_vehicle_linear",
 }
 
 #: the bridge model script stem

@@ -74,6 +74,12 @@ def vehicle_structure(scenario) -> tuple[dict, dict]:
     dofs = list(veh.dofs)
     structural = {"kind": "vehicle", "vehicle_type": vcfg.type, "dofs": dofs,
                   "contacts": [c.name for c in veh.contacts], "nc": veh.nc}
+    if vcfg.type == "linear":  # its matrices and tires are build inputs (no scalar keys)
+        structural["linear"] = {
+            "M": veh.M.tolist(), "C": veh.C.tolist(), "K": veh.K.tolist(),
+            "gravity_load": veh.gravity_load.tolist(),
+            "contacts": [{"name": c.name, "offset": c.offset, "dof": c.dof, "k": c.k,
+                          "c": c.c} for c in veh.contacts]}
     structure = dict(structural)
     structure.update(
         model_identifier=f"vbfmu_vehicle_{vcfg.type}",
