@@ -137,3 +137,43 @@ def test_rate_outputs_are_the_time_derivatives_of_the_outputs(ss_bridge, convect
         assert np.array_equal(res["wd_1"], res["der_w_1"])
     else:  # the seed's damper velocity drops v dw/dx: a clearly different signal
         assert np.abs(res["wd_1"] - res["der_w_1"]).max() > 1e-2 * np.abs(fd_w).max()
+
+
+def test_clamped_eigen_basis_matches_textbook_modes(fmu_dir):
+    """Complete clamped-clamped basis (exact eigenfunctions, antisymmetric ones included):
+    each coordinate is a mode, q_k'' + omega_k^2 q_k = -phi_k(x(t)) F / m_k, with the
+    textbook roots of cos(l) cosh(l) = 1 and m_k by quadrature."""
+    from fmu_helpers import seed_scenario
+    from scipy.integrate import solve_ivp
+
+    from vbfmu.fmu import bridge_start_values, ensure_bridge_fmu
+    from vbfmu.physics.basis import make_basis
+
+    n = 4
+    sc = seed_scenario(
+        vehicle={"type": "moving_force", "forces": [F0], "offsets": [0.0], "speed": V},
+        bridge={"L": L, "rho": RHO, "EI": EI, "n_modes": n, "support": "clamped-clamped",
+                "basis": "eigen"})
+    path = ensure_bridge_fmu(sc, fmu_dir)
+    assert path.name == "bridge_clamped-clamped_eigen_n4_nc1.fmu"
+    T = 15.0
+    t = np.linspace(0.0, T, 3)
+    res = simulate_fmu(str(path), start_time=0.0, stop_time=T, step_size=1e-2,
+                       output_interval=5e-2, start_values=bridge_start_values(sc),
+                       input=_table(t, x_1=50.0 + V * t, v_1=V, F_1=F0),
+                       output=[f"q{k}" for k in range(1, n + 1)] + ["w_1"])
+    lam = np.array([4.7300407448627, 7.8532046240958, 10.9956078380017, 14.1371654912575])
+    om = lam**2 * np.sqrt(EI / (RHO * L**4))
+    b = make_basis("clamped-clamped", "eigen", n, L)
+    xs = np.linspace(0.0, L, 40001)
+    mk = RHO * np.trapezoid(b.phi(xs) ** 2, xs, axis=0)
+
+    def rhs(tt, z):
+        return np.r_[z[n:], -b.phi(50.0 + V * tt) * F0 / mk - om**2 * z[:n]]
+
+    sol = solve_ivp(rhs, (0.0, T), np.zeros(2 * n), method="DOP853", rtol=1e-12,
+                    atol=1e-16, t_eval=res["time"], max_step=0.05)
+    for k in range(n):
+        ref = sol.y[k]
+        assert np.abs(res[f"q{k + 1}"] - ref).max() < 1e-8 * np.abs(ref).max(), k
+    assert np.abs(sol.y[1]).max() > 1e-2 * np.abs(sol.y[0]).max()  # antisymmetric mode moves
