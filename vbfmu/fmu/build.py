@@ -277,7 +277,10 @@ def build_fmu(stem: str, structure: dict, dest) -> Path:
     saved_mods = set(sys.modules)
     with tempfile.TemporaryDirectory(prefix="vbfmu_stage_") as td:
         td = Path(td)
-        script, project = stage(stem, structure, td / "src")
+        try:
+            script, project = stage(stem, structure, td / "src")
+        except (OSError, RuntimeError) as exc:
+            raise FmuCallError(dest.name, "bundle", str(exc)) from exc
         out = td / "out"
         out.mkdir()
         try:
