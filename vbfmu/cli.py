@@ -24,6 +24,7 @@ COMMANDS = {
     "run": "run",
     "compare": "compare",
     "convergence": "convergence",
+    "sweep": "sweep",
 }
 
 
