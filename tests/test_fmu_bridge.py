@@ -177,3 +177,32 @@ def test_clamped_eigen_basis_matches_textbook_modes(fmu_dir):
         ref = sol.y[k]
         assert np.abs(res[f"q{k + 1}"] - ref).max() < 1e-8 * np.abs(ref).max(), k
     assert np.abs(sol.y[1]).max() > 1e-2 * np.abs(sol.y[0]).max()  # antisymmetric mode moves
+
+
+def test_moving_forces_match_the_monolithic_solver(fmu_dir):
+    """Two constant moving forces on the seed bridge: the bridge FMU alone (input table)
+    against vbfmu's monolithic solver on the same moving-force experiment."""
+    from fmu_helpers import seed_scenario
+
+    from vbfmu.fmu import bridge_start_values, ensure_bridge_fmu
+    from vbfmu.monolithic.solver import solve_monolithic
+
+    T, a = 8.0, 4.5
+    sc = seed_scenario(vehicle={"type": "moving_force", "forces": [F0, 0.5 * F0],
+                                "offsets": [0.0, a], "speed": V},
+                       time={"t_end": T, "output_dt": 0.05})
+    mono = solve_monolithic(sc)
+    path = ensure_bridge_fmu(sc, fmu_dir)
+    t = np.linspace(0.0, T, 3)
+    res = simulate_fmu(str(path), start_time=0.0, stop_time=T, step_size=1e-3,
+                       output_interval=0.05, start_values=bridge_start_values(sc),
+                       input=_table(t, x_1=V * t, x_2=a + V * t, v_1=V, v_2=V, F_1=F0,
+                                    F_2=0.5 * F0),
+                       output=["q1", "q2", "q3", "w_mid", "w_1", "w_2"])
+    assert np.allclose(res["time"], mono.time, rtol=0, atol=1e-9)
+    for fmu_name, ch in (("q1", "bridge.q1"), ("q3", "bridge.q3"),
+                         ("w_mid", "bridge.w_mid"), ("w_1", "contact.p1.w"),
+                         ("w_2", "contact.p2.w")):
+        ref = mono[ch]
+        # the monolithic reference runs at rtol 1e-9
+        assert np.abs(res[fmu_name] - ref).max() < 1e-7 * np.abs(ref).max(), ch
