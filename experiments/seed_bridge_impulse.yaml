@@ -33,7 +33,7 @@ solver: cosim
 master:
   algorithm: gauss-seidel
   step: 1.0e-3
-  extrapolation: 1
+  extrapolation: 2   # value, rate and second rate: w_mid error ~1e-6 of its peak (order 1: ~8e-4)
 compare:
   tolerance:
     vehicle.y1: 1.0e-4
