@@ -174,8 +174,8 @@ class LinearVehicleSlave(VbfmuSlave):
             Adv[:2 * nc] = np.hstack([E, h * E, 0.5 * h * h * E])
             Adv[2 * nc:] = np.hstack([0 * E, E, h * E])
             P = (Phi, np.hstack(G), np.hstack([Phi, *G]), Adv)
-            if len(self._props) > 16:
-                self._props.clear()
+            if len(self._props) >= 256:  # step sizes t_k+1 - t_k differ in the last bits
+                del self._props[next(iter(self._props))]
             self._props[h] = P
         return P[0], P[1]
 
