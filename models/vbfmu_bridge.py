@@ -139,7 +139,7 @@ class VbfmuBridge(VbfmuSlave):
                           [4.0 / hs**2, -8.0 / hs**2, 4.0 / hs**2]])
             W = np.einsum("ik,ins->kns", T, np.array(G))   # (3, n, 2)
             P = (Phi, W)
-            if len(self._props) >= max(16, 2**22 // (8 * self.n)):  # oldest out, ~32 MB max
+            if len(self._props) >= max(16, 2**22 // (8 * self.n)):  # oldest out, <= 42 MB
                 del self._props[next(iter(self._props))]
             self._props[hs] = P
         return P
