@@ -13,16 +13,21 @@ from .experiment import Experiment
 
 def _loc(loc) -> str:
     parts = []
+    prev = None
     for p in loc:
         if isinstance(p, int):
             parts.append(f"[{p}]")
         else:
-            # pydantic puts the discriminator tag of a union member in the location
-            if parts and p in ("rigid_2dof", "moving_force", "halfcar_5dof", "sine", "flat",
+            # pydantic puts the discriminator tag of a union member in the location, right
+            # after the union field ("vehicle", "road"); elsewhere a name like "step" is a key
+            if prev in ("vehicle", "road") and p in (
+                    "rigid_2dof", "moving_force", "halfcar_5dof", "sine", "flat",
                                "sprung_mass", "quarter_car", "linear", "step", "ramp",
                                "csv", "iso8608"):
+                prev = p
                 continue
             parts.append(("." if parts else "") + str(p))
+        prev = p
     return "".join(parts)
 
 
