@@ -296,9 +296,12 @@ def build_fmu(stem: str, structure: dict, dest) -> Path:
             raise FmuCallError(dest.name, "pythonfmu build", f"{type(exc).__name__}: {exc}") \
                 from exc
         finally:
+            # the staged copies must not shadow the FMU's own bundle later in this process
             sys.path[:] = saved_path
+            staged = (script.stem, f"vbfmu_b{script.stem.rsplit('_', 1)[1]}")
             for m in set(sys.modules) - saved_mods:
-                del sys.modules[m]
+                if m.split(".")[0] in staged:
+                    del sys.modules[m]
         with zipfile.ZipFile(fmu) as z:
             xml = z.read("modelDescription.xml")
         _rezip(Path(fmu), {"modelDescription.xml": patch_model_description(xml, units, deps)})
