@@ -77,7 +77,7 @@ def static_loads(vehicle, gravity: bool) -> np.ndarray:
     return P
 
 
-def static_coordinates(bridge, x_loads, P) -> np.ndarray:
+def static_coordinates(bridge, x_loads, P, K_inv=None) -> np.ndarray:
     """Static bridge coordinates under loads ``P`` [N] at positions ``x_loads`` [m].
 
     Solves ``K_b q = -Phi(x)^T P`` (a load off the span carries no weight of the bridge).
@@ -89,6 +89,8 @@ def static_coordinates(bridge, x_loads, P) -> np.ndarray:
         Load positions for ``ns`` load configurations.
     P : array_like, shape (nc,)
         Loads, compression (downward) positive [N].
+    K_inv : ndarray, shape (n, n), optional
+        ``K_b^-1`` when it is reused over many calls.
 
     Returns
     -------
@@ -103,6 +105,8 @@ def static_coordinates(bridge, x_loads, P) -> np.ndarray:
     for j in range(x.shape[1]):
         Phi, _ = contact_rows(bridge.basis, x[:, j])
         Q -= Phi * P[j]
+    if K_inv is not None:
+        return Q @ K_inv  # K_b is symmetric
     return np.linalg.solve(bridge.K, Q.T).T
 
 
@@ -144,14 +148,16 @@ def static_reference(bridge, offsets, P, s_start: float, s_end: float,
     s = np.unique(np.concatenate([np.linspace(s_start, s_end, num),
                                   [v for v in special if s_start < v < s_end]]))
     phi_mid = bridge.basis.phi(0.5 * L)
+    K_inv = np.linalg.inv(bridge.K)
+    K_inv = 0.5 * (K_inv + K_inv.T)
 
     def w_mid(sv):
-        q = static_coordinates(bridge, np.add.outer(np.atleast_1d(sv), offsets), P)
+        q = static_coordinates(bridge, np.add.outer(np.atleast_1d(sv), offsets), P, K_inv)
         return q @ phi_mid
 
     def w_under(sv):
         sv = np.atleast_1d(sv)
-        q = static_coordinates(bridge, np.add.outer(sv, offsets), P)
+        q = static_coordinates(bridge, np.add.outer(sv, offsets), P, K_inv)
         out = np.empty((sv.size, offsets.size))
         for j, o in enumerate(offsets):
             Phi, _ = contact_rows(bridge.basis, sv + o)
@@ -471,7 +477,7 @@ def _fmt(v) -> str:
         return v.replace(",", ";")
     if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
         return str(int(v))
-    return f"{float(v):.10g}"
+    return repr(float(v))  # shortest text that reads back to the same float
 
 
 def sweep_info(exp) -> dict:
