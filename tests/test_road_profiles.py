@@ -186,3 +186,18 @@ def test_scenario_events_at_road_breakpoints(tmp_path):
     sc = build_scenario(load_experiment(p))
     # the wheel (x0 = 0, 10 m/s) reaches the ramp's ends at 0.5 s and 0.8 s
     assert np.allclose(sc.events, [0.5, 0.8])
+
+
+@pytest.mark.parametrize("road", PROFILES + [FlatRoad()], ids=lambda r: type(r).__name__)
+def test_spec_round_trip_rebuilds_the_same_profile(road):
+    import json
+
+    from vbfmu.physics.road import road_from_spec
+
+    again = road_from_spec(json.loads(json.dumps(road.spec())))
+    x = np.linspace(-10.0, 80.0, 2001)
+    assert type(again) is type(road)
+    assert np.array_equal(again.elevation(x), road.elevation(x))
+    assert np.array_equal(again.slope(x), road.slope(x))
+    with pytest.raises(ValueError, match="unknown road profile"):
+        road_from_spec({"profile": "bumpy"})

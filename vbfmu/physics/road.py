@@ -53,9 +53,17 @@ class RoadProfile:
         """Positions [m] where r or r' is not continuous (empty for smooth profiles)."""
         return np.zeros(0)
 
+    def spec(self) -> dict:
+        """JSON-able description from which :func:`road_from_spec` rebuilds this profile
+        (what a road FMU is built with)."""
+        raise NotImplementedError
+
 
 class FlatRoad(RoadProfile):
     """r(x) = 0."""
+
+    def spec(self) -> dict:
+        return {"profile": "flat"}
 
     def elevation(self, x):
         return np.zeros_like(np.asarray(x, dtype=float))
@@ -80,6 +88,9 @@ class SineRoad(RoadProfile):
 
     def __init__(self, y0: float, Lr: float):
         self.y0, self.Lr = float(y0), float(Lr)
+
+    def spec(self) -> dict:
+        return {"profile": "sine", "y0": self.y0, "Lr": self.Lr}
 
     def elevation(self, x):
         return self.y0 * np.sin(np.asarray(x, dtype=float) / self.Lr)
@@ -121,6 +132,9 @@ class StepRoad(RoadProfile):
         self.h, self.x0, self.length = float(height), float(x0), float(length)
         if not (math.isfinite(self.length) and self.length >= 0.0):
             raise ValueError(f"step length must be >= 0, got {length}")
+
+    def spec(self) -> dict:
+        return {"profile": "step", "height": self.h, "x0": self.x0, "length": self.length}
 
     def _t(self, x):
         return (np.asarray(x, dtype=float) - self.x0) / self.length
@@ -181,6 +195,9 @@ class RampRoad(RoadProfile):
         self.h, self.length, self.x0 = float(height), float(length), float(x0)
         if not (math.isfinite(self.length) and self.length > 0.0):
             raise ValueError(f"ramp length must be > 0, got {length}")
+
+    def spec(self) -> dict:
+        return {"profile": "ramp", "height": self.h, "length": self.length, "x0": self.x0}
 
     def elevation(self, x):
         t = np.clip((np.asarray(x, dtype=float) - self.x0) / self.length, 0.0, 1.0)
@@ -277,6 +294,9 @@ class TabulatedRoad(RoadProfile):
         self.s = self._node_slopes(self.x, r)
         self._cubic = _Cubic(self.x, r, self.s,
                              uniform=bool(np.allclose(dx, dx[0], rtol=1e-12, atol=0.0)))
+
+    def spec(self) -> dict:
+        return {"profile": "tabulated", "x": self.x.tolist(), "r": self.r.tolist()}
 
     @staticmethod
     def _node_slopes(x, r):
@@ -407,6 +427,7 @@ class ISO8608Road(RoadProfile):
         self.n_min, self.n_max = float(n_min), float(n_max)
         self.x_start = float(x_start)
         self.w = float(w)
+        self.oversample = int(oversample)
         if not (math.isfinite(self.length) and self.length > 0):
             raise ValueError(f"ISO 8608 profile length must be > 0, got {length}")
         if not (0.0 < self.n_min < self.n_max and math.isfinite(self.n_max)):
@@ -439,6 +460,12 @@ class ISO8608Road(RoadProfile):
         s = np.fft.irfft(X * (2j * np.pi * np.arange(X.size) * dn), N)
         xn = self.x_start + self.length * np.arange(N + 1) / N
         self._cubic = _Cubic(xn, np.append(r, r[0]), np.append(s, s[0]), uniform=True)
+
+    def spec(self) -> dict:
+        return {"profile": "iso8608", "road_class": self.road_class, "seed": self.seed,
+                "length": self.length, "n_min": self.n_min, "n_max": self.n_max,
+                "x_start": self.x_start, "gd_n0": self.gd_n0, "w": self.w,
+                "oversample": self.oversample}
 
     def psd(self, n):
         """The class's one-sided displacement PSD ``G_d(n)`` [m^3] (no band limits)."""
@@ -476,3 +503,24 @@ class ISO8608Road(RoadProfile):
     def motion(self, x, v):
         r, dr = self._eval(x, 1)
         return r, v * dr
+
+
+_PROFILES = {"flat": FlatRoad, "sine": SineRoad, "step": StepRoad, "ramp": RampRoad,
+             "tabulated": TabulatedRoad, "iso8608": ISO8608Road}
+
+
+def road_from_spec(spec: dict | None) -> RoadProfile:
+    """Rebuild a profile from :meth:`RoadProfile.spec` (``None``: flat).
+
+    Raises
+    ------
+    ValueError
+        Unknown ``profile`` or bad values (the profile's own checks).
+    """
+    if spec is None:
+        return FlatRoad()
+    spec = dict(spec)
+    kind = spec.pop("profile", None)
+    if kind not in _PROFILES:
+        raise ValueError(f"unknown road profile {kind!r}; allowed: {sorted(_PROFILES)}")
+    return _PROFILES[kind](**spec)
