@@ -300,3 +300,30 @@ def test_cli_writes_csv_summary_and_plot(tmp_path, capsys):
     png = (out / "daf_vs_speed.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
     assert not list(out.glob(".*"))  # no temporary files left behind
+
+
+def test_a_failed_run_is_marked_and_exits_1(tmp_path, monkeypatch, capsys):
+    import vbfmu.monolithic as mono
+    from vbfmu.results import SimulationResult
+
+    def failing(scenario, **kw):
+        return SimulationResult(np.zeros(0), {}, solver="monolithic", status="failed",
+                                message="LSODA failed (test)")
+
+    monkeypatch.setattr(mono, "solve_monolithic", failing)
+    p = tmp_path / "f.yaml"
+    p.write_text("vehicle: {type: moving_force, forces: [1.0e+5], offsets: [0.0], speed: 50.0}\n"
+                 f"bridge: {{L: {L}, rho: {RHO}, EI: {EI}, n_modes: 1,"
+                 " support: simply-supported, basis: sine}\n"
+                 "sweep: {speeds: {points: [100.0]}}\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(p), "--out", str(out), "--quiet"]) == 1
+    assert "LSODA failed (test)" in capsys.readouterr().err
+    with open(out / "sweep.csv") as fh:
+        row = next(csv.DictReader(fh))
+    assert row["status"] == "failed" and math.isnan(float(row["DAF_w_mid"]))
+    # the static reference does not depend on the dynamic run
+    assert float(row["w_mid_static_max_m"]) == pytest.approx(
+        P * L**3 / EI * 2 / math.pi**4, rel=1e-12)  # one sine mode: 2 P L^3 / (pi^4 EI)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["failed_speeds_m_s"] == [100.0]

@@ -27,7 +27,8 @@ def register(subparsers) -> None:
             "v / (2 f1 L), static and dynamic maxima, DAF_w_mid, DAF_w_contact, "
             "DAF_F_<contact>, peak accelerations), DIR/summary.json and "
             "DIR/daf_vs_speed.png with the critical speeds v_cr,k = 2 f_k L / k marked. "
-            "DIR defaults to results/<experiment name>_sweep/."
+            "DIR defaults to results/<experiment name>_sweep/ (results/<name>/ when the name "
+            "already ends in 'sweep')."
         ),
         epilog="example: vbfmu sweep experiments/speed_sweep_seed.yaml --jobs 2",
     )
@@ -45,8 +46,11 @@ def run(args: argparse.Namespace) -> int:
     from ..config import load_experiment
     from ..errors import ConfigError
 
+    if args.jobs < 1:
+        raise ConfigError(f"must be >= 1, got {args.jobs}", None, "--jobs")
     exp = load_experiment(args.experiment)
-    out = Path(args.out) if args.out else Path("results") / f"{exp.name}_sweep"
+    name = exp.name if exp.name.endswith("sweep") else f"{exp.name}_sweep"
+    out = Path(args.out) if args.out else Path("results") / name
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
