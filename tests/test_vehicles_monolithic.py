@@ -30,8 +30,9 @@ LINEAR3 = {"type": "linear", "dofs": ["a", "b", "c"],
                         {"name": "w2", "dof": "c", "offset": 1.5, "k": 1e5, "c": 0.0}]}
 
 
-def _scenario(vehicle, road, t_end, speed=15.0, output_dt=0.005, x0=0.0, rtol=1e-10):
-    data = {"vehicle": {**vehicle, "speed": speed, "x0": x0}, "road": road,
+def _scenario(vehicle, road, t_end, speed=15.0, output_dt=0.005, x0=0.0, rtol=1e-10,
+              **sections):
+    data = {**sections, "vehicle": {**vehicle, "speed": speed, "x0": x0}, "road": road,
             "time": {"t_end": t_end, "output_dt": output_dt}, "solver": "monolithic",
             "monolithic": {"method": "DOP853", "rtol": rtol, "atol": 1e-3 * rtol}}
     return build_scenario(validate_experiment(data, "test.yaml"))

@@ -41,7 +41,9 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     fmu_dir : str or Path
         Where FMUs are built and cached.
     fmus : dict, optional
-        ``{"vehicle": path, "bridge": path or None}`` to use instead of building.
+        ``{"vehicle": path, "bridge": path or None}`` to use instead of building; without a
+        bridge, ``"road": path`` (a rigid-road FMU, :func:`vbfmu.fmu.ensure_road_fmu`) is
+        the ground instead of the master's own road evaluation.
     fake : bool
         Use the pure-Python slaves of :mod:`vbfmu.cosim.fakes` (no FMUs).
 
@@ -77,7 +79,9 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
                                    "bridge FMU was given")
             bridge = stack.enter_context(FmuSlave(bpath, "bridge"))
             bstart = bridge_start_values(scenario)
-    if bridge is None:
+    if bridge is None and not fake and paths.get("road") is not None:  # a road FMU
+        ground = stack.enter_context(FmuSlave(paths["road"], "road"))
+    elif bridge is None:
         ground = stack.enter_context(RoadGround(scenario.road, nc))
     elif scenario.road is not None:
         ground = stack.enter_context(RoadOnDeck(bridge, scenario.road, nc))
@@ -98,7 +102,8 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
     fmu_dir : str or Path
         FMU build and cache directory (``vbfmu.fmu.ensure_fmus``).
     fmus : dict, optional
-        FMU files to use instead of building: ``{"vehicle": path, "bridge": path}``.
+        FMU files to use instead of building: ``{"vehicle": path, "bridge": path}``, or
+        ``{"vehicle": path, "road": path}`` for a rigid-road FMU as the ground.
     fake : bool
         Use pure-Python slaves instead of FMUs (testing).
     settings : MasterSettings, optional

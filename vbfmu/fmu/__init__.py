@@ -15,8 +15,10 @@ from .build import (
     cache_key,
     ensure_bridge_fmu,
     ensure_fmus,
+    ensure_road_fmu,
     ensure_vehicle_fmu,
     fmu_key,
+    road_fmu_name,
     vehicle_fmu_name,
 )
 from .structure import bridge_start_values, vehicle_start_values
@@ -28,8 +30,10 @@ __all__ = [
     "cache_key",
     "ensure_bridge_fmu",
     "ensure_fmus",
+    "ensure_road_fmu",
     "ensure_vehicle_fmu",
     "fmu_key",
+    "road_fmu_name",
     "vehicle_fmu_name",
     "vehicle_start_values",
 ]

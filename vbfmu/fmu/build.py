@@ -36,7 +36,7 @@ from xml.etree import ElementTree as ET
 
 from ..errors import ConfigError, FmuCallError
 from . import structure as _st
-from .registry import BRIDGE_MODEL, MODELS_DIR
+from .registry import BRIDGE_MODEL, MODELS_DIR, ROAD_MODEL
 
 #: bump when the build or patch logic changes (part of the cache key)
 BUILDER_VERSION = "1"
@@ -327,6 +327,12 @@ def bridge_fmu_name(scenario) -> str:
     return f"bridge_{p.support}_{p.basis}_n{p.n}_nc{scenario.vehicle.nc}.fmu"
 
 
+def road_fmu_name(scenario) -> str:
+    """File name of the scenario's rigid-road FMU (profile kind and contacts)."""
+    kind = scenario.road.spec()["profile"] if scenario.road is not None else "flat"
+    return f"road_{kind}_nc{scenario.vehicle.nc}.fmu"
+
+
 def _ensure(stem, structure, structural, path: Path, force: bool) -> Path:
     key = cache_key(stem, structural)
     if not force and path.is_file() and fmu_key(path) == key:
@@ -350,6 +356,18 @@ def ensure_bridge_fmu(scenario, out_dir="fmus", force: bool = False) -> Path | N
     structure, structural = _st.bridge_structure(scenario)
     return _ensure(BRIDGE_MODEL, structure, structural,
                    Path(out_dir) / bridge_fmu_name(scenario), force)
+
+
+def ensure_road_fmu(scenario, out_dir="fmus", force: bool = False) -> Path:
+    """Build the scenario's rigid-road FMU (its profile, or flat) unless up to date.
+
+    The master evaluates a rigid road itself (``vbfmu.cosim.ground.RoadGround``); this FMU
+    is the same ground for other hosts (``fmucontainer``, ...) and for
+    ``run_cosim(scenario, fmus={"vehicle": ..., "road": path})``.
+    """
+    structure, structural = _st.road_structure(scenario)
+    return _ensure(ROAD_MODEL, structure, structural,
+                   Path(out_dir) / road_fmu_name(scenario), force)
 
 
 def ensure_fmus(scenario, out_dir="fmus", force: bool = False) -> dict:

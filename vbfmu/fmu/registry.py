@@ -25,6 +25,9 @@ VEHICLE_MODELS = {
 #: the bridge model script stem
 BRIDGE_MODEL = "vbfmu_bridge"
 
+#: the rigid-road model script stem (the ground when there is no bridge)
+ROAD_MODEL = "vbfmu_road"
+
 #: DOF units that are not metres
 ANGULAR_DOF_PREFIXES = ("theta", "phi", "psi")
 

@@ -113,6 +113,24 @@ def bridge_structure(scenario) -> tuple[dict, dict]:
     return structure, structural
 
 
+def road_structure(scenario) -> tuple[dict, dict]:
+    """``(structure, structural_key_part)`` of the scenario's rigid-road FMU: the number
+    of contacts and the profile (``RoadProfile.spec()``; flat without a road)."""
+    from ..physics.road import FlatRoad
+
+    road = scenario.road if scenario.road is not None else FlatRoad()
+    nc = scenario.vehicle.nc
+    structural = {"kind": "road", "nc": int(nc), "road": road.spec()}
+    structure = dict(structural)
+    structure.update(
+        model_identifier="vbfmu_road",
+        description=f"vbfmu rigid road, profile '{structural['road']['profile']}', {nc} "
+                    "moving contacts",
+        default_experiment=_default_experiment(scenario),
+    )
+    return structure, structural
+
+
 def vehicle_start_values(scenario) -> dict:
     """Parameter and start values of the vehicle FMU by variable name.
 
