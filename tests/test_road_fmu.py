@@ -11,6 +11,22 @@ from test_vehicles_monolithic import QC, _scenario
 
 pytestmark = pytest.mark.fmu
 
+def _simulate_in_subprocess(fmu, t_end, h, dt, names, out):
+    """fmpy's simulate_fmu in a fresh Python: the container loads its own copies of the
+    pythonfmu FMUs, which must not meet the instances this test process already made."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np; from fmpy import simulate_fmu; "
+            "r = simulate_fmu(sys.argv[1], stop_time=float(sys.argv[2]), "
+            "step_size=float(sys.argv[3]), output_interval=float(sys.argv[4])); "
+            "np.savez(sys.argv[5], time=r['time'], "
+            "**{n: r[n] for n in sys.argv[6:]})")
+    subprocess.run([sys.executable, "-c", code, str(fmu), repr(t_end), repr(h), repr(dt),
+                    str(out), *names], check=True, timeout=300)
+    return dict(np.load(out))
+
+
 ISO = {"profile": "iso8608", "class": "C", "seed": 3, "length": 200.0, "n_max": 2.0}
 
 
@@ -73,7 +89,6 @@ def test_vehicle_and_road_fmus_in_fmucontainer_give_the_master_result(iso_case, 
     """fmucontainer (fmu-manipulation-toolbox) couples the car and road FMUs by matching
     names (values and rates), both stepping on the outputs at t_k (parallel): the
     container reproduces the vbfmu master's Jacobi result with the same FMUs."""
-    from fmpy import simulate_fmu
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyNode
 
     from vbfmu.cosim import run_cosim
@@ -99,8 +114,8 @@ def test_vehicle_and_road_fmus_in_fmucontainer_give_the_master_result(iso_case, 
     asm = Assembly(fmu_directory=tmp_path)
     asm.root = node
     asm.make_fmu()
-    res = simulate_fmu(str(tmp_path / node.name), stop_time=sc.t_end, step_size=h,
-                       output_interval=0.01)
+    res = _simulate_in_subprocess(tmp_path / node.name, sc.t_end, h, 0.01,
+                                  [n for n, _ in outs], tmp_path / "res.npz")
     jac = _scenario(QC, ISO, t_end=1.0, speed=20.0, output_dt=0.01,
                     master={"algorithm": "jacobi", "step": h, "extrapolation": 1})
     ref = run_cosim(jac, progress=False, fmus=fmus)
