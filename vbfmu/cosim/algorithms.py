@@ -9,14 +9,15 @@ Subclass contract (like :class:`scipy.integrate.OdeSolver`):
 
 1. set :attr:`Algorithm.name` and register the class with :func:`register`;
 2. implement :meth:`Algorithm._step_impl(t, t1, impulse)`: on entry the
-   :class:`~vbfmu.cosim.coupling.Coupling` holds both units' outputs at ``t`` (``co``,
-   ``go``) and the input histories contain samples up to ``t``; on return both units are
-   at ``t1``, ``co``/``go`` hold their outputs at ``t1`` and both histories end with a
-   sample at ``t1``;
+   :class:`~vbfmu.cosim.coupling.Coupling` holds both units' outputs at ``t`` (the newest
+   ring rows ``co``, ``go``) and its links hold samples up to ``t``; on return both units
+   are at ``t1`` and their outputs at ``t1`` were read (``read_vehicle``, ``read_ground``),
+   which adds them as the newest samples;
 3. ``impulse`` is ``None`` or the vector of impulses [N s] the vehicle must receive at
    the start of this step; it must be set (again) before every vehicle doStep of the step,
    since a rollback restores the input;
-4. count work in :attr:`counters` (``doStep`` calls, iterations, rollbacks);
+4. count work in :attr:`counters` (``doStep`` calls, iterations, rollbacks); the master
+   reads them through :meth:`Algorithm.counts`;
 5. never change the communication points and never swallow an
    :class:`~vbfmu.errors.FmuCallError`.
 
@@ -75,6 +76,10 @@ class Algorithm:
         self.c = coupling
         self.counters = {"doStep_vehicle": 0, "doStep_ground": 0}
 
+    def counts(self) -> dict:
+        """The work counters of the run so far."""
+        return dict(self.counters)
+
     def step(self, t: float, t1: float, impulse=None) -> None:
         """Advance both units from ``t`` to ``t1`` [s]."""
         self._step_impl(t, t1, impulse)
@@ -83,21 +88,21 @@ class Algorithm:
         raise NotImplementedError
 
     # shared pieces --------------------------------------------------------------------
-    def _vehicle_step(self, t, t1, impulse):
+    def _vehicle_step(self, t, t1, impulse, replace=False):
         c = self.c
         c.send_vehicle(t)
         if impulse is not None:
             c.impulse.set(impulse)
         c.vehicle.doStep(t, t1 - t)
         self.counters["doStep_vehicle"] += 1
-        return c.read_vehicle()
+        c.read_vehicle(t1, replace)
 
-    def _ground_step(self, t, t1, co_k):
+    def _ground_step(self, t, t1, slot_k, replace=False):
         c = self.c
-        c.send_ground(t, co_k)
+        c.send_ground(t, slot_k)
         c.ground.doStep(t, t1 - t)
         self.counters["doStep_ground"] += 1
-        return c.read_ground()
+        c.read_ground(t1, replace)
 
 
 @register
@@ -107,13 +112,38 @@ class GaussSeidel(Algorithm):
 
     name = "gauss-seidel"
 
+    def __init__(self, coupling: Coupling, **options):
+        super().__init__(coupling, **options)
+        c = coupling
+        # the hot loop, flattened: bound methods and objects looked up once
+        self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
+                      c.vehicle.doStep, c.ground.doStep)
+        self._n = 0
+
     def _step_impl(self, t, t1, impulse):
-        c = self.c
-        co_k = c.co
-        self._vehicle_step(t, t1, impulse)
-        c.push_vehicle(t1)
-        self._ground_step(t, t1, co_k)
-        c.push_ground(t1)
+        if impulse is not None:
+            slot_k = self.c.vring.newest
+            self._vehicle_step(t, t1, impulse)
+            self._ground_step(t, t1, slot_k)
+            return
+        vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
+        slot_k = vring.newest
+        h = t1 - t
+        to_v.fill(t)
+        vin.send()
+        vstep(t, h)
+        to_g.push(vring.read(t1))
+        to_g.fill(t, slot_k)
+        gin.send()
+        gstep(t, h)
+        to_v.push(gring.read(t1))
+        self._n += 1
+
+    def counts(self) -> dict:
+        k = dict(self.counters)
+        k["doStep_vehicle"] += self._n
+        k["doStep_ground"] += self._n
+        return k
 
 
 @register
@@ -127,33 +157,27 @@ class Jacobi(Algorithm):
     name = "jacobi"
 
     def _step_impl(self, t, t1, impulse):
-        c = self.c
-        co_k = c.co
         if impulse is not None:
-            self._vehicle_step(t, t1, impulse)
-            c.push_vehicle(t1)
-            self._ground_step(t, t1, co_k)
-            c.push_ground(t1)
+            GaussSeidel._step_impl(self, t, t1, impulse)
             return
         self._plain(t, t1, impulse)
 
     def _plain(self, t, t1, impulse):
         """The parallel step (the impulse, if any, set before the doStep)."""
         c = self.c
-        co_k = c.co
+        slot_k = c.vring.newest
         if impulse is not None:
             c.impulse.set(impulse)
         # both take their inputs from the samples at t before either output changes
         c.send_vehicle(t)
-        c.send_ground(t, co_k)
-        c.vehicle.doStep(t, t1 - t)
-        c.ground.doStep(t, t1 - t)
+        c.send_ground(t, slot_k)
+        h = t1 - t
+        c.vehicle.doStep(t, h)
+        c.ground.doStep(t, h)
         self.counters["doStep_vehicle"] += 1
         self.counters["doStep_ground"] += 1
-        c.read_vehicle()
-        c.read_ground()
-        c.push_vehicle(t1)
-        c.push_ground(t1)
+        c.read_vehicle(t1)
+        c.read_ground(t1)
 
 
 @register
@@ -190,34 +214,35 @@ class Iterative(Algorithm):
         self.tol = float(tol)
         self.counters.update(iterations=0, rollbacks=0, not_converged=0)
 
-    def _step_impl(self, t, t1, impulse):
+    def _coupled(self):
         c = self.c
         nc = c.nc
-        co_k = c.co
+        return np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+
+    def _step_impl(self, t, t1, impulse):
+        c = self.c
+        slot_k = c.vring.newest
         if self.max_iter == 1:
-            GaussSeidel._step_impl(self, t, t1, impulse)
+            self._vehicle_step(t, t1, impulse)
+            self._ground_step(t, t1, slot_k)
             self.counters["iterations"] += 1
             return
         sv = c.vehicle.getFMUstate()
         sg = c.ground.getFMUstate()
         try:
             self._vehicle_step(t, t1, impulse)
-            c.push_vehicle(t1)
-            self._ground_step(t, t1, co_k)
-            c.push_ground(t1)
+            self._ground_step(t, t1, slot_k)
             self.counters["iterations"] += 1
-            prev = np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+            prev = self._coupled()
             converged = False
             for _ in range(1, self.max_iter):
                 c.vehicle.setFMUstate(sv)
                 c.ground.setFMUstate(sg)
                 self.counters["rollbacks"] += 1
-                self._vehicle_step(t, t1, impulse)
-                c.push_vehicle(t1, replace=True)
-                self._ground_step(t, t1, co_k)
-                c.push_ground(t1, replace=True)
+                self._vehicle_step(t, t1, impulse, replace=True)
+                self._ground_step(t, t1, slot_k, replace=True)
                 self.counters["iterations"] += 1
-                cur = np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+                cur = self._coupled()
                 scale = float(np.max(np.abs(cur))) + 1e-300
                 change = float(np.max(np.abs(cur - prev)))
                 prev = cur

@@ -7,12 +7,17 @@ The contact interface (docs/ARCHITECTURE.md) fixes what flows:
 * vehicle -> ground: ``x_j``, ``v_j`` (exact: the contact moves at constant speed) and
   ``F_j`` with its rate ``der_F_j`` (and ``der2_F_j``).
 
-:class:`Coupling` owns one fast port per direction and unit, the latest outputs of both
-units, and one :class:`~vbfmu.cosim.extrapolation.SignalHistory` per direction. Layouts of
-the output vectors (``nc`` contacts, ``nv`` vehicle DOFs, ``n`` bridge coordinates)::
+Layouts of the output vectors (``nc`` contacts, ``nv`` vehicle DOFs, ``n`` bridge
+coordinates)::
 
     vehicle: [x (nc), v (nc), F (nc), der_F (nc), u (nv), u_dot (nv)]
     ground:  [w (nc), wd (nc), der_w (nc), der_wd (nc), q (n), qd (n)]
+
+Fast path: each unit's outputs go into a ring of its last three output vectors; the input
+polynomial of :class:`~vbfmu.cosim.extrapolation.SignalHistory` is linear in the samples
+for given sample times, so each input vector is one matrix-vector product
+``W @ ring`` with ``W`` built once per pattern of sample times by applying
+``SignalHistory.poly`` to unit vectors (the history class stays the one definition).
 """
 
 from __future__ import annotations
@@ -22,9 +27,129 @@ import numpy as np
 from .extrapolation import SignalHistory
 from .slave import SlaveBase
 
+RING = 3  # output vectors kept per unit (order 2 from finite differences needs three)
+
+
+class _Ring:
+    """The last :data:`RING` output vectors of one unit (rows), with their times."""
+
+    def __init__(self, port, length: int):
+        self.port = port
+        self.rows = np.zeros((RING, length))
+        self.flat = self.rows.reshape(-1)
+        self.times = [float("nan")] * RING
+        self.newest = 0
+
+    def read(self, t: float, replace: bool = False) -> int:
+        """Read the unit's outputs at ``t`` into the next slot (or over the newest)."""
+        s = self.newest if replace else (self.newest + 1) % RING
+        np.copyto(self.rows[s], self.port.get())
+        self.times[s] = t
+        self.newest = s
+        return s
+
+
+class _Link:
+    """One direction of coupling: samples of a source ring -> an input buffer.
+
+    Parameters
+    ----------
+    ring : _Ring
+        Source unit's outputs.
+    values, rates : slice
+        Where the coupled signals and their rates sit in the source's output vector.
+    order, use_rates : int, bool
+        See :class:`SignalHistory`.
+    dest : ndarray
+        The destination port's buffer: ``[passthrough, values, rates?, der2?]``.
+    passthrough : slice or None
+        Source outputs copied unchanged from the sample at the step start (positions and
+        speeds of the contacts).
+    """
+
+    def __init__(self, ring: _Ring, values: slice, rates: slice, order: int,
+                 use_rates: bool, dest: np.ndarray, passthrough: slice | None = None):
+        self.ring, self.values, self.rates = ring, values, rates
+        self.m = values.stop - values.start
+        self.order, self.use_rates = order, use_rates
+        self.dest = dest
+        self.passthrough = passthrough
+        self.samples: list[int] = []  # ring slots since the last reset, newest last
+        self._cache: dict = {}
+        #: set by the master: the samples and the step lie on the regular grid (uniform
+        #: spacing h), so the slots alone identify the pattern of sample times
+        self.regular = False
+
+    def reset(self) -> None:
+        self.samples = []
+
+    def push(self, slot: int) -> None:
+        s = self.samples
+        s.append(slot)
+        if len(s) > RING:
+            del s[0]
+
+    def replace_newest(self, slot: int) -> None:
+        self.samples[-1] = slot
+
+    def history(self) -> SignalHistory:
+        """The reference :class:`SignalHistory` of the present samples (slow path)."""
+        h = SignalHistory(self.m, self.order, self.use_rates)
+        rows, times = self.ring.rows, self.ring.times
+        for s in self.samples:
+            h.push(times[s], rows[s, self.values].copy(), rows[s, self.rates].copy())
+        return h
+
+    def _matrix(self, tk: float, pass_slot: int | None):
+        ring = self.ring
+        R, L = ring.rows.shape
+        n_out = self.dest.size
+        W = np.zeros((n_out, R * L))
+        times = ring.times
+        npass = 0 if self.passthrough is None else \
+            self.passthrough.stop - self.passthrough.start
+        m = self.m
+        for col in range(R * L):
+            unit = np.zeros((R, L))
+            unit.reshape(-1)[col] = 1.0
+            h = SignalHistory(m, self.order, self.use_rates)
+            for s in self.samples:
+                h.push(times[s], unit[s, self.values], unit[s, self.rates])
+            v, r, c = h.poly(tk)
+            out = W[:, col]
+            if npass:
+                out[:npass] = unit[pass_slot, self.passthrough]
+            out[npass:npass + m] = v
+            if self.order >= 1:
+                out[npass + m:npass + 2 * m] = r
+            if self.order >= 2:
+                out[npass + 2 * m:npass + 3 * m] = c
+        return W
+
+    def fill(self, tk: float, pass_slot: int | None = None) -> None:
+        """Write the input vector for the step from ``tk`` into ``dest``."""
+        times = self.ring.times
+        samples = self.samples
+        # the pattern of sample times relative to tk decides W; on the regular grid the
+        # slots and whether the newest sample is at tk fix it, elsewhere the times do
+        # (rounded: t0 + k h has many last-bit variants of the same step)
+        if self.regular and samples:
+            key = (pass_slot, times[samples[-1]] == tk, *samples)
+        else:
+            key = (None, pass_slot, *samples, *(round(times[s] - tk, 13) for s in samples))
+        W = self._cache.get(key)
+        if W is None:
+            if not self.samples:
+                raise RuntimeError("no sample to extrapolate from")
+            W = self._matrix(tk, pass_slot)
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = W
+        np.dot(W, self.ring.flat, out=self.dest)
+
 
 class Coupling:
-    """Ports, latest outputs and input histories of a vehicle and a ground slave.
+    """Ports, latest outputs and input links of a vehicle and a ground slave.
 
     Parameters
     ----------
@@ -78,60 +203,57 @@ class Coupling:
             + [f"qd{i}" for i in range(1, n + 1)])
         self.impulse = vehicle.real_port(names(("impulse",))) if vehicle.has("impulse_1") \
             else None
-        # histories: ground -> vehicle (w, wd) and vehicle -> ground (F)
-        self.hist_g = SignalHistory(2 * nc, order, use_rates)
-        self.hist_f = SignalHistory(nc, order, use_rates)
-        self.co = np.zeros(4 * nc + 2 * self.nv)  # latest vehicle outputs
-        self.go = np.zeros(4 * nc + 2 * n)  # latest ground outputs
-        self.nvin = len(vin)
+        self.vring = _Ring(self.veh_out, 4 * nc + 2 * self.nv)
+        self.gring = _Ring(self.gnd_out, 4 * nc + 2 * n)
+        # ground -> vehicle: w, wd (rates der_w, der_wd); vehicle -> ground: F (der_F),
+        # with the contact positions and speeds passed through
+        self.to_vehicle = _Link(self.gring, slice(0, 2 * nc), slice(2 * nc, 4 * nc), order,
+                                use_rates, self.veh_in.buffer)
+        self.to_ground = _Link(self.vring, slice(2 * nc, 3 * nc), slice(3 * nc, 4 * nc),
+                               order, use_rates, self.gnd_in.buffer, slice(0, 2 * nc))
 
-    # -- reading ------------------------------------------------------------------------
-    def read_vehicle(self) -> np.ndarray:
-        self.co = self.veh_out.get().copy()
-        return self.co
+    # -- latest outputs ---------------------------------------------------------------------
+    @property
+    def co(self) -> np.ndarray:
+        """Latest vehicle outputs (a view into the ring)."""
+        return self.vring.rows[self.vring.newest]
 
-    def read_ground(self) -> np.ndarray:
-        self.go = self.gnd_out.get().copy()
-        return self.go
+    @property
+    def go(self) -> np.ndarray:
+        """Latest ground outputs (a view into the ring)."""
+        return self.gring.rows[self.gring.newest]
 
-    def push_vehicle(self, t: float, replace: bool = False) -> None:
-        nc, co = self.nc, self.co
-        (self.hist_f.replace_newest if replace else self.hist_f.push)(
-            t, co[2 * nc:3 * nc], co[3 * nc:4 * nc])
+    # -- the step's pieces -------------------------------------------------------------------
+    def read_vehicle(self, t: float, replace: bool = False) -> int:
+        """Read the vehicle's outputs at ``t`` and add them as the newest F sample."""
+        s = self.vring.read(t, replace)
+        (self.to_ground.replace_newest if replace else self.to_ground.push)(s)
+        return s
 
-    def push_ground(self, t: float, replace: bool = False) -> None:
-        nc, go = self.nc, self.go
-        (self.hist_g.replace_newest if replace else self.hist_g.push)(
-            t, go[:2 * nc], go[2 * nc:4 * nc])
+    def read_ground(self, t: float, replace: bool = False) -> int:
+        s = self.gring.read(t, replace)
+        (self.to_vehicle.replace_newest if replace else self.to_vehicle.push)(s)
+        return s
 
-    # -- writing ------------------------------------------------------------------------
     def send_vehicle(self, tk: float) -> None:
         """Vehicle inputs for the step from ``tk``: the ground's motion polynomial."""
-        v, r, c = self.hist_g.poly(tk)
-        b, m = self.veh_in.buffer, 2 * self.nc
-        b[:m] = v
-        if self.order >= 1:
-            b[m:2 * m] = r
-        if self.order >= 2:
-            b[2 * m:] = c
+        self.to_vehicle.fill(tk)
         self.veh_in.send()
 
-    def send_ground(self, tk: float, co_k: np.ndarray) -> None:
-        """Ground inputs for the step from ``tk``: positions and speeds at ``tk`` (from the
-        vehicle outputs ``co_k`` at ``tk``) and the contact-force polynomial."""
-        nc = self.nc
-        v, r, c = self.hist_f.poly(tk)
-        b = self.gnd_in.buffer
-        b[:2 * nc] = co_k[:2 * nc]
-        b[2 * nc:3 * nc] = v
-        if self.order >= 1:
-            b[3 * nc:4 * nc] = r
-        if self.order >= 2:
-            b[4 * nc:] = c
+    def send_ground(self, tk: float, slot_k: int) -> None:
+        """Ground inputs for the step from ``tk``: positions and speeds from the vehicle
+        outputs in ring slot ``slot_k`` (those at ``tk``) and the force polynomial."""
+        self.to_ground.fill(tk, slot_k)
         self.gnd_in.send()
 
+    # -- initialization ------------------------------------------------------------------------
+    def read_static(self, t: float) -> None:
+        """Read both units' outputs at ``t`` without touching the links."""
+        self.vring.read(t, replace=True)
+        self.gring.read(t, replace=True)
+
     def send_static(self) -> None:
-        """Zero-rate inputs from the latest outputs (initialization)."""
+        """Zero-second-rate inputs from the latest outputs (initialization)."""
         nc = self.nc
         b = self.veh_in.buffer
         b[:] = 0.0
@@ -150,13 +272,13 @@ class Coupling:
         self.gnd_in.send()
 
     def reset(self, t: float, vehicle_valid: bool = True) -> None:
-        """Forget the histories at an event at ``t`` and restart them from the present
-        outputs (the vehicle's only if they stay valid after the event)."""
-        self.hist_g.reset()
-        self.hist_f.reset()
-        self.push_ground(t)
+        """Forget the samples at an event at ``t`` and restart from the present outputs
+        (the vehicle's only if they stay valid after the event)."""
+        self.to_vehicle.reset()
+        self.to_ground.reset()
+        self.to_vehicle.push(self.gring.newest)
         if vehicle_valid:
-            self.push_vehicle(t)
+            self.to_ground.push(self.vring.newest)
 
     # -- views ---------------------------------------------------------------------------
     def vehicle_states(self, co=None):

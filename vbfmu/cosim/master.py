@@ -361,21 +361,23 @@ class Master:
         c, sc = self.coupling, self.sc
         self.vehicle.setup(sc.t_start, self.vehicle_start, sc.t_end)
         self.ground.setup(sc.t_start, self.ground_start, sc.t_end)
-        c.read_vehicle()  # x, v do not depend on inputs
-        c.co[2 * c.nc:] = np.where(np.isfinite(c.co[2 * c.nc:]), c.co[2 * c.nc:], 0.0)
+        t0 = sc.t_start
+        c.vring.read(t0, replace=True)  # x, v do not depend on inputs
+        co = c.co
+        co[2 * c.nc:] = np.where(np.isfinite(co[2 * c.nc:]), co[2 * c.nc:], 0.0)
         for _ in range(2):  # ground needs positions, vehicle the ground, ground the force
             c.send_ground_static()
-            c.read_ground()
+            c.gring.read(t0, replace=True)
             c.send_static()
-            c.read_vehicle()
+            c.vring.read(t0, replace=True)
         self.vehicle.exit_initialization()
         self.ground.exit_initialization()
         for _ in range(2):
             c.send_ground_static()
-            c.read_ground()
+            c.gring.read(t0, replace=True)
             c.send_static()
-            c.read_vehicle()
-        c.reset(sc.t_start)
+            c.vring.read(t0, replace=True)
+        c.reset(t0)
 
     # -- the run ---------------------------------------------------------------------------
     def run(self):
@@ -403,14 +405,20 @@ class Master:
             outs = self.record.get(i)
             if outs:
                 o = 4 * c.nc
+                co, go = c.co, c.go
                 for j in outs:
-                    U[j] = c.co[o:]
-                    Q[j] = c.go[o:]
+                    U[j] = co[o:]
+                    Q[j] = go[o:]
                 filled = max(filled, outs[-1])
 
         record(0)
-        tc, kinds = self.tc, self.kinds
+        tc, kinds = self.tc.tolist(), self.kinds.tolist()
         npts = len(tc)
+        rec = self.record
+        step = algo._step_impl
+        regular = self._regular()
+        links = (c.to_vehicle, c.to_ground)
+        is_regular = False
         status, message = "success", "co-simulation finished"
         bar = _progress_bar(self.progress, sc.t_end - sc.t_start)
         shown = sc.t_start
@@ -423,6 +431,10 @@ class Master:
                 for i in range(npts - 1):
                     t = tc[i]
                     kind = kinds[i]
+                    if regular[i] is not is_regular:
+                        is_regular = regular[i]
+                        for lk in links:
+                            lk.regular = is_regular
                     imp = None
                     if kind:
                         if kind & STOP:
@@ -435,10 +447,11 @@ class Master:
                             imp = self.impulse_vec
                         c.reset(t, vehicle_valid=imp is None)
                         self.monitor.reset()
-                    algo.step(t, tc[i + 1], imp)
+                    step(t, tc[i + 1], imp)
                     if imp is not None:
                         c.impulse.set(zero_imp)
-                    record(i + 1)
+                    if i + 1 in rec:
+                        record(i + 1)
                     if (i + 1) % window == 0:
                         why = self.monitor.check()
                         if why is not None:
@@ -476,6 +489,16 @@ class Master:
         keep = nt if status == "success" else filled + 1
         return self._result(t_out[:keep], U[:keep], Q[:keep], status, message, wall, i)
 
+    def _regular(self) -> list[bool]:
+        """Per step i: the points i-2 .. i+1 are spaced by h (to 1e-9 h)."""
+        tc, h = self.tc, self.settings.step
+        d = np.abs(np.diff(tc) - h) <= 1e-9 * h  # d[i]: step i from tc[i] to tc[i+1]
+        ok = d.copy()
+        ok[1:] &= d[:-1]
+        ok[2:] &= d[:-2]
+        ok[:2] = False
+        return [bool(x) for x in ok]
+
     def _unstable(self, why: str, t: float) -> str:
         s = self.settings
         return (f"co-simulation unstable at t = {t:.6g} s: {why} (algorithm {s.algorithm}, "
@@ -496,7 +519,7 @@ class Master:
         s = self.settings
         counters = {"steps": int(steps_done), "communication_points": int(len(self.tc)),
                     "events": int(np.count_nonzero(self.kinds & (RESET | IMPULSE))),
-                    **self.algorithm.counters}
+                    **self.algorithm.counts()}
         info = {
             "algorithm": s.algorithm,
             "step": s.step,
