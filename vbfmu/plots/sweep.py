@@ -42,7 +42,7 @@ def plot_daf_vs_speed(sweep, path) -> Path:
     daf_cols = [c for c in cols if c.startswith("DAF_")]
     acc_cols = [c for c in cols if c.startswith("acc_peak_")]
     nrow = 2 if acc_cols else 1
-    fig, axes = plt.subplots(nrow, 1, figsize=(8.5, 4.2 * nrow), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(nrow, 1, figsize=(10.5, 4.2 * nrow), sharex=True, squeeze=False)
     ax = axes[0, 0]
     marker = "o" if v.size <= 40 else None
     for c in daf_cols:
@@ -77,7 +77,7 @@ def plot_daf_vs_speed(sweep, path) -> Path:
                            va="bottom", ha="right", fontsize=8, color="0.3",
                            transform=a.get_xaxis_transform())
     ax.plot([], [], color="0.35", lw=0.9, ls="--", label="$v_{cr,k} = 2 f_k L / k$")
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.set_xlim(lo, hi)
     # speed parameter on a second axis: alpha is proportional to v
     ok = np.isfinite(alpha) & (v > 0)
@@ -90,9 +90,9 @@ def plot_daf_vs_speed(sweep, path) -> Path:
         for c in acc_cols:
             dof = c[len("acc_peak_"):]
             unit = "rad/s$^2$" if dof.startswith("theta") else "m/s$^2$"
-            ax2.plot(v, sweep.column(c), marker=marker, ms=3.5, label=f"{dof} [{unit}]")
+            ax2.plot(v, sweep.column(c), marker=marker, ms=3.5, label=f"{dof}'' [{unit}]")
         ax2.set_ylabel("peak vehicle acceleration")
-        ax2.legend(fontsize=8)
+        ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1, 0].set_xlabel("vehicle speed v [m/s]")
     for a in axes[:, 0]:
         a.grid(alpha=0.3)
