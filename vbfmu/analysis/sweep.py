@@ -22,7 +22,7 @@ truncation. Reported per speed:
   vehicle's equations of motion ``M_v u'' = -K_v u - C_v u' + S^T (F - P)``.
 
 Peaks are taken on the output samples and refined by a three-point parabola through the
-largest sample (an O(dt^3) correction of the sampled maximum); the static maxima are
+largest sample (the error of a smooth peak drops from O(dt^2) to O(dt^3)); the static maxima are
 found on a dense travel grid and refined by a bounded scalar search.
 
 Speed parameter and critical speeds
