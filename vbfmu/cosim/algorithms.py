@@ -133,7 +133,7 @@ class GaussSeidel(Algorithm):
         vin.send()
         vstep(t, h)
         to_g.push(vring.read(t1))
-        to_g.fill(t, slot_k)
+        to_g.fill(t)
         gin.send()
         gstep(t, h)
         to_v.push(gring.read(t1))
@@ -217,7 +217,7 @@ class Iterative(Algorithm):
     def _coupled(self):
         c = self.c
         nc = c.nc
-        return np.concatenate([c.co[2 * nc:3 * nc], c.go[:2 * nc]])
+        return np.concatenate([c.co[:nc], c.go[:2 * nc]])
 
     def _step_impl(self, t, t1, impulse):
         c = self.c

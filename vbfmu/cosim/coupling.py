@@ -7,11 +7,16 @@ The contact interface (docs/ARCHITECTURE.md) fixes what flows:
 * vehicle -> ground: ``x_j``, ``v_j`` (exact: the contact moves at constant speed) and
   ``F_j`` with its rate ``der_F_j`` (and ``der2_F_j``).
 
-Layouts of the output vectors (``nc`` contacts, ``nv`` vehicle DOFs, ``n`` bridge
-coordinates)::
+Every variable set or got through pythonfmu costs 10-20 us, so each step moves only what
+the coupling needs (``nc`` contacts)::
 
-    vehicle: [x (nc), v (nc), F (nc), der_F (nc), u (nv), u_dot (nv)]
-    ground:  [w (nc), wd (nc), der_w (nc), der_wd (nc), q (n), qd (n)]
+    vehicle outputs every step: [F (nc), der_F (nc)]
+    ground outputs every step:  [w (nc), wd (nc), der_w (nc), der_wd (nc)]
+
+The contact positions and speeds ``x_j``, ``v_j`` (the ground continues ``x_j + v_j tau``
+by itself) are passed at the start, at every event and every output point
+(:meth:`Coupling.sync_positions`); the states (vehicle ``u``, ``u_dot``, bridge ``q``,
+``qd``) are read only where they are recorded or checked (:meth:`Coupling.read_states`).
 
 Fast path: each unit's outputs go into a ring of its last three output vectors; the input
 polynomial of :class:`~vbfmu.cosim.extrapolation.SignalHistory` is linear in the samples
@@ -181,7 +186,7 @@ class Coupling:
             vin += names(("der_w", "der_wd"))
         if order >= 2:
             vin += names(("der2_w", "der2_wd"))
-        gin = names(("x", "v", "F"))
+        gin = names(("F",))
         if order >= 1:
             gin += names(("der_F",))
         if order >= 2:
@@ -195,22 +200,26 @@ class Coupling:
                                    "no second-rate inputs (der2_*): extrapolation order 2 "
                                    "needs them; use master.extrapolation <= 1")
         self.veh_in = vehicle.real_port(vin)
-        self.veh_out = vehicle.real_port(
-            names(("x", "v", "F", "der_F")) + list(dofs) + [f"{d}_dot" for d in dofs])
+        self.veh_out = vehicle.real_port(names(("F", "der_F")))
+        self.veh_pos = vehicle.real_port(names(("x", "v")))
+        self.veh_state = vehicle.real_port(list(dofs) + [f"{d}_dot" for d in dofs]) \
+            if dofs else None
         self.gnd_in = ground.real_port(gin)
-        self.gnd_out = ground.real_port(
-            names(("w", "wd", "der_w", "der_wd")) + [f"q{i}" for i in range(1, n + 1)]
-            + [f"qd{i}" for i in range(1, n + 1)])
+        self.gnd_pos = ground.real_port(names(("x", "v")))
+        self.gnd_out = ground.real_port(names(("w", "wd", "der_w", "der_wd")))
+        self.gnd_state = ground.real_port([f"q{i}" for i in range(1, n + 1)]
+                                          + [f"qd{i}" for i in range(1, n + 1)]) if n else None
         self.impulse = vehicle.real_port(names(("impulse",))) if vehicle.has("impulse_1") \
             else None
-        self.vring = _Ring(self.veh_out, 4 * nc + 2 * self.nv)
-        self.gring = _Ring(self.gnd_out, 4 * nc + 2 * n)
-        # ground -> vehicle: w, wd (rates der_w, der_wd); vehicle -> ground: F (der_F),
-        # with the contact positions and speeds passed through
+        self.vring = _Ring(self.veh_out, 2 * nc)
+        self.gring = _Ring(self.gnd_out, 4 * nc)
+        self.vstate = np.zeros(2 * self.nv)  # u, u_dot at the last read_states
+        self.gstate = np.zeros(2 * n)        # q, qd
+        # ground -> vehicle: w, wd (rates der_w, der_wd); vehicle -> ground: F (der_F)
         self.to_vehicle = _Link(self.gring, slice(0, 2 * nc), slice(2 * nc, 4 * nc), order,
                                 use_rates, self.veh_in.buffer)
-        self.to_ground = _Link(self.vring, slice(2 * nc, 3 * nc), slice(3 * nc, 4 * nc),
-                               order, use_rates, self.gnd_in.buffer, slice(0, 2 * nc))
+        self.to_ground = _Link(self.vring, slice(0, nc), slice(nc, 2 * nc), order,
+                               use_rates, self.gnd_in.buffer)
 
     # -- latest outputs ---------------------------------------------------------------------
     @property
@@ -240,18 +249,24 @@ class Coupling:
         self.to_vehicle.fill(tk)
         self.veh_in.send()
 
-    def send_ground(self, tk: float, slot_k: int) -> None:
-        """Ground inputs for the step from ``tk``: positions and speeds from the vehicle
-        outputs in ring slot ``slot_k`` (those at ``tk``) and the force polynomial."""
-        self.to_ground.fill(tk, slot_k)
+    def send_ground(self, tk: float, slot_k: int | None = None) -> None:
+        """Ground inputs for the step from ``tk``: the contact-force polynomial."""
+        self.to_ground.fill(tk)
         self.gnd_in.send()
 
-    # -- initialization ------------------------------------------------------------------------
-    def read_static(self, t: float) -> None:
-        """Read both units' outputs at ``t`` without touching the links."""
-        self.vring.read(t, replace=True)
-        self.gring.read(t, replace=True)
+    def sync_positions(self) -> None:
+        """Pass the vehicle's present contact positions and speeds to the ground (call
+        before either unit steps from the present time)."""
+        self.gnd_pos.set(self.veh_pos.get())
 
+    def read_states(self) -> None:
+        """Read the vehicle's DOFs and the bridge coordinates (for recording, checks)."""
+        if self.veh_state is not None:
+            np.copyto(self.vstate, self.veh_state.get())
+        if self.gnd_state is not None:
+            np.copyto(self.gstate, self.gnd_state.get())
+
+    # -- initialization ------------------------------------------------------------------------
     def send_static(self) -> None:
         """Zero-second-rate inputs from the latest outputs (initialization)."""
         nc = self.nc
@@ -266,9 +281,9 @@ class Coupling:
         nc = self.nc
         b = self.gnd_in.buffer
         b[:] = 0.0
-        b[:3 * nc] = self.co[:3 * nc]
+        b[:nc] = self.co[:nc]
         if self.order >= 1:
-            b[3 * nc:4 * nc] = self.co[3 * nc:4 * nc]
+            b[nc:2 * nc] = self.co[nc:2 * nc]
         self.gnd_in.send()
 
     def reset(self, t: float, vehicle_valid: bool = True) -> None:
@@ -281,12 +296,10 @@ class Coupling:
             self.to_ground.push(self.vring.newest)
 
     # -- views ---------------------------------------------------------------------------
-    def vehicle_states(self, co=None):
-        co = self.co if co is None else co
-        o, nv = 4 * self.nc, self.nv
-        return co[o:o + nv], co[o + nv:o + 2 * nv]
+    def vehicle_states(self):
+        """``(u, u_dot)`` at the last :meth:`read_states`."""
+        return self.vstate[:self.nv], self.vstate[self.nv:]
 
-    def ground_states(self, go=None):
-        go = self.go if go is None else go
-        o, n = 4 * self.nc, self.n
-        return go[o:o + n], go[o + n:o + 2 * n]
+    def ground_states(self):
+        """``(q, qd)`` at the last :meth:`read_states`."""
+        return self.gstate[:self.n], self.gstate[self.n:]

@@ -224,7 +224,8 @@ class EnergyMonitor:
         """Sample the energy; a reason string if the run looks unstable, else None."""
         c = self.c
         E = self.energy()
-        if not (math.isfinite(E) and np.all(np.isfinite(c.co)) and np.all(np.isfinite(c.go))):
+        if not (math.isfinite(E) and np.all(np.isfinite(c.co)) and np.all(np.isfinite(c.go))
+                and np.all(np.isfinite(c.vstate)) and np.all(np.isfinite(c.gstate))):
             return "outputs became non-finite (NaN or inf)"
         s = self.samples
         s.append(E)
@@ -362,9 +363,7 @@ class Master:
         self.vehicle.setup(sc.t_start, self.vehicle_start, sc.t_end)
         self.ground.setup(sc.t_start, self.ground_start, sc.t_end)
         t0 = sc.t_start
-        c.vring.read(t0, replace=True)  # x, v do not depend on inputs
-        co = c.co
-        co[2 * c.nc:] = np.where(np.isfinite(co[2 * c.nc:]), co[2 * c.nc:], 0.0)
+        c.sync_positions()  # x, v do not depend on inputs
         for _ in range(2):  # ground needs positions, vehicle the ground, ground the force
             c.send_ground_static()
             c.gring.read(t0, replace=True)
@@ -372,11 +371,13 @@ class Master:
             c.vring.read(t0, replace=True)
         self.vehicle.exit_initialization()
         self.ground.exit_initialization()
+        c.sync_positions()
         for _ in range(2):
             c.send_ground_static()
             c.gring.read(t0, replace=True)
             c.send_static()
             c.vring.read(t0, replace=True)
+        c.read_states()
         c.reset(t0)
 
     # -- the run ---------------------------------------------------------------------------
@@ -404,11 +405,11 @@ class Master:
             nonlocal filled
             outs = self.record.get(i)
             if outs:
-                o = 4 * c.nc
-                co, go = c.co, c.go
+                c.read_states()
+                c.sync_positions()
                 for j in outs:
-                    U[j] = co[o:]
-                    Q[j] = go[o:]
+                    U[j] = c.vstate
+                    Q[j] = c.gstate
                 filled = max(filled, outs[-1])
 
         record(0)
@@ -445,6 +446,7 @@ class Master:
                                 "beyond it")
                         if kind & IMPULSE:
                             imp = self.impulse_vec
+                        c.sync_positions()
                         c.reset(t, vehicle_valid=imp is None)
                         self.monitor.reset()
                     step(t, tc[i + 1], imp)
@@ -453,6 +455,8 @@ class Master:
                     if i + 1 in rec:
                         record(i + 1)
                     if (i + 1) % window == 0:
+                        if i + 1 not in rec:
+                            c.read_states()
                         why = self.monitor.check()
                         if why is not None:
                             raise UnstableStepError(self._unstable(why, tc[i + 1]))
@@ -463,6 +467,7 @@ class Master:
                         raise KeyboardInterrupt
                 else:
                     i = npts - 1
+            c.read_states()
             why = self.monitor.check() if npts > 1 else None
             if why is not None:
                 raise UnstableStepError(self._unstable(why, tc[-1]))
