@@ -277,3 +277,23 @@ def test_modal_rhs_matches_dense_assembly(opts, t):
     np.testing.assert_allclose(qd_m, qd, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(np.r_[qdd_m, udd_m], acc, rtol=1e-9,
                                atol=1e-10 * np.abs(acc).max())
+
+
+@pytest.mark.parametrize("opts", [
+    dict(options={"gravity": True, "convective_terms": True}),
+    dict(bridge=dict(support="clamped-clamped", basis="cosine", n_modes=5),
+         road={"profile": "sine", "y0": 0.01, "Lr": 3.0}),
+])
+@pytest.mark.parametrize("t", [0.2, 2.95])
+def test_jacobian_matches_finite_differences(opts, t):
+    sc = scenario(time={"t_end": 3.5}, vehicle=dict(c1=1000.0, c2=700.0), **opts)
+    model = CoupledModel.from_scenario(sc)
+    ms = ModalSystem(model)
+    on = (model.positions(t) >= 0) & (model.positions(t) <= sc.bridge.params.L)
+    f, jac = ms.rhs_factory(on), ms.jacobian_factory(on)
+    z = np.random.default_rng(3).normal(size=2 * ms.N) * 1e-2
+    J = jac(t, z)
+    # the system is linear: columns of J are exact differences f(z + e_i) - f(z)
+    f0 = f(t, z)
+    Jd = np.column_stack([f(t, z + e) - f0 for e in np.eye(2 * ms.N)])
+    np.testing.assert_allclose(J, Jd, rtol=1e-7, atol=1e-7 * np.abs(Jd).max())

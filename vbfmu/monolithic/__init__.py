@@ -1,5 +1,5 @@
 """The monolithic (reference) coupled vehicle-bridge solver."""
 
-from .solver import METHODS, segments, solve_monolithic
+from .solver import METHODS, Trajectory, integrate, segments, solve_monolithic
 
-__all__ = ["METHODS", "segments", "solve_monolithic"]
+__all__ = ["METHODS", "Trajectory", "integrate", "segments", "solve_monolithic"]

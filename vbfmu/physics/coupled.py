@@ -268,6 +268,18 @@ class ModalSystem:
         return (self.from_modal(z[..., :n]), self.from_modal(z[..., n:2 * n]),
                 z[..., 2 * n:2 * n + nv], z[..., 2 * n + nv:])
 
+    def atol_vector(self, atol: float) -> np.ndarray:
+        """Per-state absolute tolerance such that ``atol`` holds in *physical* units: an
+        error of ``atol_i`` in eta_i moves no basis coordinate q_j (and so no deflection
+        per unit basis function) by more than ``atol`` [m, m/s]; vehicle DOFs get ``atol``.
+        """
+        a = np.full(2 * self.N, float(atol))
+        if self.n:
+            scale = self.vdiag if self.vdiag is not None else np.abs(self.V).max(axis=0)
+            a[: self.n] = atol / scale
+            a[self.n : 2 * self.n] = atol / scale
+        return a
+
     def impulse_jump(self, contact: int, I0: float) -> np.ndarray:
         """State jump dz of an impulse ``I0`` [N s] at ``contact``: dq_a' = M_a^-1 Q."""
         dz = np.zeros(2 * self.N)
@@ -352,3 +364,50 @@ class ModalSystem:
             return out
 
         return f
+
+    def jacobian_factory(self, on_span):
+        """The Jacobian ``J(t) = df/dz`` (dense, 2N x 2N) of :meth:`rhs_factory` for the same
+        stretch; the system is linear, so J does not depend on z. For implicit methods."""
+        m = self.model
+        n, nv = self.n, self.nv
+        n2, N2 = 2 * n, 2 * self.N
+        on = np.flatnonzero(np.asarray(on_span, bool)) if n else np.zeros(0, int)
+        x0on = (m.x_ref0 + m.offsets)[on]
+        v = m.v
+        kon, con = m.k[on], m.c[on]
+        conv = m.convective and on.size > 0
+        Hv_on = self.Hv[on]
+        MST_on = self.MinvST[:, on]
+        vdiag, V, basis = self.vdiag, self.V, self.basis
+
+        def rows(t):
+            phi, dphi, _ = basis._eval(x0on + v * t)
+            if vdiag is not None:
+                return phi * vdiag, dphi * vdiag
+            return phi @ V, dphi @ V
+
+        def jac(t, z=None):
+            J = np.zeros((N2, N2))
+            if n:
+                J[:n, n:n2] = np.eye(n)
+                J[n:n2, :n] = -np.diag(self.omega2)
+                J[n:n2, n:n2] = -np.diag(self.two_zeta_omega)
+            if nv:
+                J[n2:n2 + nv, n2 + nv:] = np.eye(nv)
+                J[n2 + nv:, n2:] = self.Av - self.MinvST @ self.Hv
+            if on.size:
+                psi, dpsi = rows(t)
+                dF_deta = kon[:, None] * psi  # d F_dyn[on] / d eta
+                if conv:
+                    dF_deta = dF_deta + (con * v)[:, None] * dpsi
+                dF_detad = con[:, None] * psi
+                J[n:n2, :n] -= psi.T @ dF_deta
+                J[n:n2, n:n2] -= psi.T @ dF_detad
+                if nv:
+                    J[n:n2, n2:] += psi.T @ Hv_on
+                    J[n2 + nv:, :n] += MST_on @ dF_deta
+                    J[n2 + nv:, n:n2] += MST_on @ dF_detad
+            return J
+
+        return jac
+
