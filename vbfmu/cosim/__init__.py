@@ -137,7 +137,10 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
             ground = wrap("ground", ground)
         master = Master(scenario, vehicle, ground, vstart, gstart, settings, progress)
         result = master.run()
-    result.info["fmus"] = None if fake else {
-        "vehicle": str(Path(getattr(vehicle, "path", ""))) or None,
-    }
+    def path_of(unit):
+        unit = getattr(unit, "inner", unit)
+        p = getattr(unit, "path", None)
+        return str(Path(p)) if p is not None else None
+
+    result.info["fmus"] = {"vehicle": path_of(vehicle), "ground": path_of(ground)}
     return result
