@@ -201,3 +201,21 @@ def test_spec_round_trip_rebuilds_the_same_profile(road):
     assert np.array_equal(again.slope(x), road.slope(x))
     with pytest.raises(ValueError, match="unknown road profile"):
         road_from_spec({"profile": "bumpy"})
+
+
+@pytest.mark.parametrize("csv,road,words", [
+    ("x,r\n0,0\n2,0\n1,0\n", "profile: csv\nfile: prof.csv\n", "strictly increasing"),
+    ("x,z\n0,0\n1,0\n", "profile: csv\nfile: prof.csv\n", "no column 'r'"),
+    (None, "profile: iso8608\nclass: K\n", "road.class"),
+])
+def test_cli_exits_2_with_one_line_on_bad_road_input(tmp_path, capsys, csv, road, words):
+    from vbfmu.cli import main
+
+    if csv is not None:
+        (tmp_path / "prof.csv").write_text(csv)
+    p = _exp(tmp_path, road)
+    assert main(["run", str(p), "--solver", "monolithic", "--out", str(tmp_path / "o"),
+                 "--quiet", "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("vbfmu: error: ") and words in err
+    assert not (tmp_path / "o").exists()
