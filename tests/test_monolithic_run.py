@@ -142,3 +142,35 @@ def test_rigid_road_run(tmp_path):
     header = (out / "results.csv").read_text().splitlines()[0]
     assert "bridge." not in header and "contact.front.w" in header
     assert (out / "vehicle.png").is_file() and not (out / "crossing.gif").exists()
+
+
+@pytest.mark.parametrize("method", ["DOP853", "LSODA"])
+def test_numerical_failure_is_a_status_not_an_exception(tmp_path, monkeypatch, method):
+    """A right-hand side that blows up (non-finite) mid-run: status partial, message, the
+    samples before the failing stretch (here up to the impulse at 0.2 s) kept; no
+    exception."""
+    from vbfmu.monolithic import solve_monolithic
+    from vbfmu.physics.coupled import ModalSystem
+
+    orig = ModalSystem.rhs_factory
+
+    def poisoned(self, on_span):
+        f = orig(self, on_span)
+
+        def g(t, z):
+            out = f(t, z)
+            if t > 0.3:
+                out = out * np.inf
+            return out
+
+        return g
+
+    monkeypatch.setattr(ModalSystem, "rhs_factory", poisoned)
+    exp = _write(tmp_path, _with(events={"impulse": {"I0": 10.0, "t": 0.2}}))
+    sc = build_scenario(load_experiment(exp))
+    with np.errstate(all="ignore"):
+        r = solve_monolithic(sc, method=method)
+    assert r.status in ("partial", "failed") and r.message
+    assert r.status == "partial" and r.time[-1] == pytest.approx(0.2)
+    assert ("non-finite" in r.message) or ("step size" in r.message)
+    assert np.all(np.isfinite(r["vehicle.y1"]))

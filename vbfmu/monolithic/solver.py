@@ -246,7 +246,10 @@ def _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counter
     counters["njev"] += int(info["nje"][-1])
     counters["steps"] += int(info["nst"][-1])
     msg = str(info.get("message", ""))
-    if not msg.startswith("Integration successful") or not np.all(np.isfinite(Y[-1])):
+    if not np.all(np.isfinite(Y)):
+        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): the state became "
+                       "non-finite")
+    if not msg.startswith("Integration successful"):
         raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): {msg}")
     if idx.size:
         Z[idx] = Y[1:-1]
