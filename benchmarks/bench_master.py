@@ -84,7 +84,20 @@ def null_units(sc):
     return NullSlave(veh, "null-vehicle"), NullSlave(gnd, "null-bridge")
 
 
-def master_overhead(sc, algorithm, order, repeat=3):
+def calibration(repeat=5) -> float:
+    """Time [us] of one small NumPy expression, ``a + b * dt`` on 4-vectors: a yardstick
+    for how fast this machine runs Python right now (it is shared and often loaded)."""
+    a, b = np.ones(4), np.ones(4)
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(20000):
+            a + b * 0.1
+        best = min(best, (time.perf_counter() - t0) / 20000)
+    return 1e6 * best
+
+
+def master_overhead(sc, algorithm, order, repeat=5):
     best = np.inf
     for _ in range(repeat):
         v, g = null_units(sc)
@@ -159,10 +172,14 @@ def main():
         exp = with_overrides(exp, {"time.t_end": 3.0})
     sc = build_scenario(exp)
 
-    print("## master overhead per macro step (null slaves, seed scenario, h = 1 ms)")
-    for alg in ("gauss-seidel", "jacobi"):
+    cal = calibration()
+    print(f"## yardstick: a + b*dt on 4-vectors takes {cal:.2f} us here now "
+          "(about 0.6-0.8 us on an idle modern core)")
+    print("## master overhead per macro step (null slaves, seed scenario, h = 1 ms, best of 5)")
+    for alg in ("gauss-seidel", "jacobi", "iterative"):
         for p in (0, 1, 2):
-            print(f"  {alg:<13} order {p}: {1e6 * master_overhead(sc, alg, p):6.2f} us/step")
+            us = 1e6 * master_overhead(sc, alg, p)
+            print(f"  {alg:<13} order {p}: {us:6.2f} us/step = {us / cal:5.1f} yardsticks")
 
     t0 = time.perf_counter()
     fmus = ensure_fmus(sc, out_dir=args.fmu_dir)

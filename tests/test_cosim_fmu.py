@@ -39,9 +39,9 @@ def rel_errors(res, ref):
 def test_whole_crossing_meets_the_accuracy_targets(fmus, path):
     """Seed cases at their YAML settings (h = 1 ms): y1, y2 within 1e-4 of their peaks and
     mid-span within 1e-3 of its peak over the whole run, against the monolithic solver at
-    rtol 1e-11."""
+    rtol 1e-10 (its own error about 2e-10 of the peaks)."""
     sc = build_scenario(load_experiment(path))
-    ref = solve_monolithic(sc, rtol=1e-11, atol=1e-14)
+    ref = solve_monolithic(sc, rtol=1e-10, atol=1e-13)
     res = run_cosim(sc, fmus=fmus, progress=False)
     assert res.success, res.message
     assert res.time[-1] == sc.t_end
