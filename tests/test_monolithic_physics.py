@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
+from vbfmu.channels import make_channels
 from vbfmu.config.loader import validate_experiment
 from vbfmu.monolithic import integrate, solve_monolithic
 from vbfmu.physics.coupled import CoupledModel, ModalSystem
@@ -34,9 +35,10 @@ def scenario(vehicle=None, bridge=None, options=None, time=None, events=None, ro
 # ---------------------------------------------------------------------------------------
 
 
-def _energy_terms(sc, tr):
+def _energy_terms(sc, tr, mask_t=None):
     """Total energy E and the powers into the system, computed here from the physics
-    objects (not from the solver's right-hand side)."""
+    objects (not from the solver's right-hand side). ``mask_t``: decide which contacts are
+    on the span at that time instead of at each sample (for one stretch between events)."""
     br, veh = sc.bridge, sc.vehicle
     model = CoupledModel.from_scenario(sc)
     t, q, qd, u, ud = tr.t, tr.q, tr.qd, tr.u, tr.ud
@@ -46,8 +48,10 @@ def _energy_terms(sc, tr):
     P_diss = np.einsum("ti,ij,tj->t", qd, br.C, qd)
     for j, c in enumerate(veh.contacts):
         x = sc.x_ref0 + c.offset + sc.speed * t
-        phi = br.basis.phi(x) * ((x >= 0) & (x <= br.params.L))[:, None]
-        dphi = br.basis.dphi(x) * ((x >= 0) & (x <= br.params.L))[:, None]
+        xm = x if mask_t is None else sc.x_ref0 + c.offset + sc.speed * mask_t
+        on = ((xm >= 0) & (xm <= br.params.L)) * np.ones_like(x)
+        phi = br.basis.phi(x) * on[:, None]
+        dphi = br.basis.dphi(x) * on[:, None]
         w = np.einsum("ti,ti->t", phi, q)
         wt = np.einsum("ti,ti->t", phi, qd)  # material velocity of the deck
         wx = np.einsum("ti,ti->t", dphi, q)  # slope
@@ -86,6 +90,37 @@ def test_energy_balance_undamped_with_gravity(basis):
     scale = np.max(np.abs(E - E[0])) + np.max(np.abs(W))
     assert scale > 0
     np.testing.assert_allclose(E - E[0], W, rtol=0, atol=2e-7 * scale)
+
+
+def test_entering_and_leaving_the_span():
+    """The car starts on the approach and leaves the bridge: restarts at the four contact
+    events, rigid ground (w = 0) off the span, and the energy balance holds throughout."""
+    sc = scenario(vehicle=dict(x0=-5.0), options={"gravity": True},
+                  time={"t_end": 4.0, "output_dt": 5e-4})
+    np.testing.assert_allclose(sc.events, [0.2, 0.5, 3.2, 3.5])
+    tr = integrate(sc, rtol=1e-10, atol=1e-14)
+    assert tr.status == "success" and tr.counters["segments"] == 5
+    E, _, _ = _energy_terms(sc, tr)
+    # the traction power jumps where a contact meets the support slope: integrate it
+    # stretch by stretch, each with the contacts on the span in that stretch
+    W = np.zeros_like(tr.t)
+    bounds = [0.0, *sc.events, sc.t_end]
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        sel = (tr.t >= a - 1e-12) & (tr.t <= b + 1e-12)
+        _, P, _ = _energy_terms(sc, type(tr)(tr.t[sel], tr.q[sel], tr.qd[sel], tr.u[sel],
+                                             tr.ud[sel], "", ""), mask_t=0.5 * (a + b))
+        Wk = _cumulative(tr.t[sel], P)
+        i0 = int(np.flatnonzero(sel)[0])
+        W[sel] = W[i0] + Wk
+    scale = np.max(np.abs(E - E[0])) + np.max(np.abs(W))
+    np.testing.assert_allclose(E - E[0], W, rtol=0, atol=2e-7 * scale)
+    r = make_channels(sc, tr.t, tr.q, tr.qd, tr.u, tr.ud)
+    for c in ("rear", "front"):
+        x = r[f"contact.{c}.x"]
+        off = (x < 0) | (x > 30.0)
+        np.testing.assert_array_equal(r[f"contact.{c}.w"][off], 0.0)
+    assert np.abs(r["bridge.w_mid"][tr.t < 0.2]).max() == 0.0  # untouched before entry
+    assert np.abs(r["bridge.w_mid"][tr.t > 3.5]).max() > 0  # free vibration after exit
 
 
 def test_energy_balance_damped():
