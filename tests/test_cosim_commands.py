@@ -72,3 +72,42 @@ def test_convergence_command(tmp_path, capsys):
 def test_measured_order_is_the_log_log_slope():
     assert measured_order([4, 2, 1], [16, 4, 1]) == pytest.approx(2.0)
     assert measured_order([2, 1], [float("nan"), 1.0]) != measured_order([2, 1], [2.0, 1.0])
+
+
+def test_run_with_a_failing_fmu_writes_a_partial_result_and_exits_1(tmp_path, capsys,
+                                                                     monkeypatch):
+    """The whole chain for a fault: the bridge's doStep fails at 0.2 s, ``vbfmu run``
+    writes the samples so far marked partial, no plots, exit status 1."""
+    import vbfmu.cosim as cosim
+    from vbfmu.cosim import live_slaves
+    from vbfmu.cosim.overrides import with_overrides
+
+    real = cosim.run_cosim.func  # the fixture's partial(run_cosim, fake=True)
+
+    def failing(scenario, **kw):
+        def inject(role, slave):
+            if role == "ground":
+                slave.fail_at = 0.2
+            return slave
+
+        kw.setdefault("wrap", inject)
+        return real(scenario, **kw)
+
+    monkeypatch.setattr(cosim, "run_cosim", functools.partial(failing, fake=True))
+    exp = tmp_path / "short.yaml"
+    import yaml
+
+    from vbfmu.config import load_experiment
+
+    data = with_overrides(load_experiment(SEED), {"time.t_end": 0.5}).model_dump(
+        exclude_none=True)
+    exp.write_text(yaml.safe_dump(data))
+    rc = main(["run", str(exp), "--out", str(tmp_path / "out"), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 1 and "partial" in err and "fmi2DoStep" in err
+    first = (tmp_path / "out" / "results.csv").read_text().splitlines()[0]
+    assert first.startswith("# status: partial")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["status"] == "partial"
+    assert not list((tmp_path / "out").glob("*.png"))
+    assert not live_slaves()
