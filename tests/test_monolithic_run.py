@@ -174,3 +174,23 @@ def test_numerical_failure_is_a_status_not_an_exception(tmp_path, monkeypatch, m
     assert r.status == "partial" and r.time[-1] == pytest.approx(0.2)
     assert ("non-finite" in r.message) or ("step size" in r.message)
     assert np.all(np.isfinite(r["vehicle.y1"]))
+
+
+def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
+    """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with its pure-Python fake
+    slaves, no FMU build) and writes the same columns as the monolithic run."""
+    import vbfmu.cosim as cosim
+
+    real = cosim.run_cosim
+    monkeypatch.setattr(cosim, "run_cosim", lambda sc, progress=None: real(sc, progress=False,
+                                                                          fake=True))
+    exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
+    assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
+    assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),
+                 "--no-plots", "--quiet"]) == 0
+    c = SimulationResult.read_csv(tmp_path / "c" / "results.csv")
+    m = SimulationResult.read_csv(tmp_path / "m" / "results.csv")
+    assert c.names() == m.names()
+    assert json.loads((tmp_path / "c" / "summary.json").read_text())["solver"] == "cosim"
+    err = c.compare(m)["vehicle.y1"]["rel_peak"]
+    assert err < 1e-2  # a coupled answer, not a copy (the master's own tests bound it)
