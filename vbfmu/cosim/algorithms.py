@@ -162,22 +162,35 @@ class Jacobi(Algorithm):
             return
         self._plain(t, t1, impulse)
 
+    def __init__(self, coupling: Coupling, **options):
+        super().__init__(coupling, **options)
+        c = coupling
+        self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
+                      c.vehicle.doStep, c.ground.doStep)
+        self._n = 0
+
+    def counts(self) -> dict:
+        k = dict(self.counters)
+        k["doStep_vehicle"] += self._n
+        k["doStep_ground"] += self._n
+        return k
+
     def _plain(self, t, t1, impulse):
         """The parallel step (the impulse, if any, set before the doStep)."""
-        c = self.c
-        slot_k = c.vring.newest
+        vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
         if impulse is not None:
-            c.impulse.set(impulse)
+            self.c.impulse.set(impulse)
         # both take their inputs from the samples at t before either output changes
-        c.send_vehicle(t)
-        c.send_ground(t, slot_k)
+        to_v.fill(t)
+        vin.send()
+        to_g.fill(t)
+        gin.send()
         h = t1 - t
-        c.vehicle.doStep(t, h)
-        c.ground.doStep(t, h)
-        self.counters["doStep_vehicle"] += 1
-        self.counters["doStep_ground"] += 1
-        c.read_vehicle(t1)
-        c.read_ground(t1)
+        vstep(t, h)
+        gstep(t, h)
+        self._n += 1
+        to_g.push(vring.read(t1))
+        to_v.push(gring.read(t1))
 
 
 @register

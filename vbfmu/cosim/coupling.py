@@ -42,13 +42,15 @@ class _Ring:
         self.port = port
         self.rows = np.zeros((RING, length))
         self.flat = self.rows.reshape(-1)
+        self.row = [self.rows[i] for i in range(RING)]  # views, made once
         self.times = [float("nan")] * RING
         self.newest = 0
+        self._next = [(i + 1) % RING for i in range(RING)]
 
     def read(self, t: float, replace: bool = False) -> int:
         """Read the unit's outputs at ``t`` into the next slot (or over the newest)."""
-        s = self.newest if replace else (self.newest + 1) % RING
-        np.copyto(self.rows[s], self.port.get())
+        s = self.newest if replace else self._next[self.newest]
+        np.copyto(self.row[s], self.port.get())
         self.times[s] = t
         self.newest = s
         return s
@@ -139,7 +141,9 @@ class _Link:
         # slots and whether the newest sample is at tk fix it, elsewhere the times do
         # (rounded: t0 + k h has many last-bit variants of the same step)
         if self.regular and samples:
-            key = (pass_slot, times[samples[-1]] == tk, *samples)
+            # samples are consecutive ring slots ending at the newest one
+            newest = samples[-1]
+            key = (newest, len(samples), times[newest] == tk, pass_slot)
         else:
             key = (None, pass_slot, *samples, *(round(times[s] - tk, 13) for s in samples))
         W = self._cache.get(key)
