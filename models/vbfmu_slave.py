@@ -20,11 +20,14 @@ import only numpy, the standard library and pythonfmu.
 
 from __future__ import annotations
 
+import atexit
 import base64
 import ctypes
 import json
 import math
+import os
 import sys
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -47,8 +50,36 @@ def _hold_module_dict(cls) -> None:
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(mod.__dict__))
 
 
-class FmuInputError(ValueError):
-    """A non-finite or otherwise unusable input at a communication point."""
+_EXIT_GUARDS: dict = {}
+
+
+def _guard_process_exit(resources) -> None:
+    """Keep pythonfmu 0.7.0's binary from corrupting the heap when the process exits.
+
+    Its library keeps a static ``shared_ptr<PyState>`` and also resets it from an ELF
+    destructor (``finalizePythonInterpreter``); at exit the C++ static destructor runs
+    first, then the ELF destructor releases the freed object again ("corrupted
+    double-linked list", found with valgrind). Calling ``finalizePythonInterpreter()``
+    from an ``atexit`` hook empties the pointer while everything is intact, so both later
+    releases are no-ops. Only in a Python host: when the FMU itself started Python (a
+    native host), Python's exit is that very finalization and must not re-enter it.
+    """
+    if resources is None or not sys.platform.startswith("linux"):
+        return
+    if threading.main_thread().native_id != os.getpid():
+        return  # Python was started by the FMU's own thread
+    for so in (Path(resources).parent / "binaries" / "linux64").glob("*.so"):
+        key = str(so.resolve())
+        if key in _EXIT_GUARDS:
+            continue
+        try:
+            lib = ctypes.CDLL(key)
+            fn = lib.finalizePythonInterpreter
+        except (OSError, AttributeError):
+            continue
+        fn.restype, fn.argtypes = None, []
+        _EXIT_GUARDS[key] = (lib, fn)   # keeps the library loaded until the hook ran
+        atexit.register(fn)
 
 
 class VbfmuSlave(Fmi2Slave):
@@ -80,6 +111,7 @@ class VbfmuSlave(Fmi2Slave):
     def __init__(self, structure: dict | None = None, **kwargs):
         super().__init__(**kwargs)
         _hold_module_dict(type(self))
+        _guard_process_exit(kwargs.get("resources"))
         if structure is None:
             res = kwargs.get("resources")
             if res is None:
