@@ -150,6 +150,35 @@ class LinearVehicleSlave(VbfmuSlave):
         self._pre = veh.preloads()
         self._wts = veh.static_weights()
         self._props = {}
+        self._output_map(veh)
+
+    def _output_map(self, veh):
+        """The outputs F, der_F, u, u' are affine in y = [u; u'; w; wd; der_w; der_wd]:
+        ``out = Y @ y + y0``, one matrix-vector product per evaluation::
+
+            F     = preload + [gravity] weight - k (S u - w) - c (S u' - wd)
+            u''   = M^-1 (-Kt u - Ct u' + S^T (k w + c wd))
+            der_F = -k (S u' - der_w) - c (S u'' - der_wd)
+        """
+        nv, nc = self.nv, self.nc
+        S, Minv = self._S, self._Minv
+        K, C = np.diag(self._k), np.diag(self._c)
+        Z = np.zeros((nc, nc))
+        F = np.hstack([-K @ S, -C @ S, K, C, Z, Z])
+        U = np.hstack([-Minv @ self._Kt, -Minv @ self._Ct, Minv @ S.T @ K, Minv @ S.T @ C,
+                       np.zeros((nv, 2 * nc))])
+        dF = -C @ S @ U
+        dF[:, nv:2 * nv] -= K @ S
+        dF[:, 2 * nv + 2 * nc:2 * nv + 3 * nc] += K
+        dF[:, 2 * nv + 3 * nc:] += C
+        eye = np.eye(2 * nv, 2 * nv + 4 * nc)
+        self._Y = np.vstack([F, dF, eye])
+        y0 = np.zeros(self._Y.shape[0])
+        y0[:nc] = self._pre + (self._wts if self._p["gravity"] else 0.0)
+        self._y0 = y0
+        self._out_names = ([f"F_{j}" for j in range(1, nc + 1)]
+                           + [f"der_F_{j}" for j in range(1, nc + 1)]
+                           + list(self.dofs) + [f"{d}_dot" for d in self.dofs])
 
     def _init_state(self):
         nv = self.nv
@@ -196,22 +225,12 @@ class LinearVehicleSlave(VbfmuSlave):
         self._in[:4 * nc] = Adv @ p
 
     def _compute_outputs(self):
-        nc, nv = self.nc, self.nv
-        u, ud = self._z[:nv], self._z[nv:]
-        w, wd, dw, dwd = (self._in[i * nc:(i + 1) * nc] for i in range(4))
-        S, k, c = self._S, self._k, self._c
-        F = self._pre - k * (S @ u - w) - c * (S @ ud - wd)
-        if self._p["gravity"]:
-            F = F + self._wts
-        udd = self._Minv @ (-self._Ct @ ud - self._Kt @ u + S.T @ (k * w + c * wd))
-        dF = -k * (S @ ud - dw) - c * (S @ udd - dwd)
-        x = self._p["x_ref0"] + self.offsets + self._p["speed"] * self._t
+        nc = self.nc
+        vals = self._Y @ np.concatenate((self._z, self._in[:4 * nc])) + self._y0
         out = self._out
+        out.update(zip(self._out_names, vals.tolist(), strict=True))
+        speed = self._p["speed"]
+        x = (self._p["x_ref0"] + self.offsets + speed * self._t).tolist()
         for j in range(nc):
-            out[f"x_{j + 1}"] = float(x[j])
-            out[f"v_{j + 1}"] = self._p["speed"]
-            out[f"F_{j + 1}"] = float(F[j])
-            out[f"der_F_{j + 1}"] = float(dF[j])
-        for i, d in enumerate(self.dofs):
-            out[d] = float(u[i])
-            out[f"{d}_dot"] = float(ud[i])
+            out[f"x_{j + 1}"] = x[j]
+            out[f"v_{j + 1}"] = speed
