@@ -251,7 +251,27 @@ class _Cubic:
         return r, dr, 2 * c2 + 6 * c3 * u
 
 
-class TabulatedRoad(RoadProfile):
+class _CubicProfile(RoadProfile):
+    """A profile whose values come from ``_eval(x, order) -> (r, r', r'')`` (one cubic)."""
+
+    def _eval(self, x, order):
+        raise NotImplementedError
+
+    def elevation(self, x):
+        return self._eval(x, 1)[0]
+
+    def slope(self, x):
+        return self._eval(x, 1)[1]
+
+    def curvature(self, x):
+        return self._eval(x, 2)[2]
+
+    def motion(self, x, v):
+        r, dr = self._eval(x, 1)
+        return r, v * dr
+
+
+class TabulatedRoad(_CubicProfile):
     """A measured profile: points ``(x_i, r_i)``, C1 cubic Hermite between them.
 
     Node slopes are the three-point (non-uniform) finite-difference estimates, one-sided at
@@ -319,19 +339,6 @@ class TabulatedRoad(RoadProfile):
             return out
         return (out[0],) + tuple(np.where(outside, 0.0, d) for d in out[1:])
 
-    def elevation(self, x):
-        return self._eval(x, 1)[0]
-
-    def slope(self, x):
-        return self._eval(x, 1)[1]
-
-    def curvature(self, x):
-        return self._eval(x, 2)[2]
-
-    def motion(self, x, v):
-        r, dr = self._eval(x, 1)
-        return r, v * dr
-
     def breakpoints(self) -> np.ndarray:
         return np.array([self.x[0], self.x[-1]])
 
@@ -375,7 +382,7 @@ def iso8608_psd(n, road_class: str = "C", gd_n0: float | None = None,
     return g0 * (np.asarray(n, dtype=float) / ISO8608_N0) ** (-w)
 
 
-class ISO8608Road(RoadProfile):
+class ISO8608Road(_CubicProfile):
     """Random road roughness of an ISO 8608 class, reproducible from a seed.
 
     The profile is a sum of harmonics at the spatial frequencies ``n_k = k / length`` in
@@ -491,18 +498,6 @@ class ISO8608Road(RoadProfile):
         xp = self.x_start + np.mod(x - self.x_start, self.length)
         return self._cubic(xp, order)
 
-    def elevation(self, x):
-        return self._eval(x, 1)[0]
-
-    def slope(self, x):
-        return self._eval(x, 1)[1]
-
-    def curvature(self, x):
-        return self._eval(x, 2)[2]
-
-    def motion(self, x, v):
-        r, dr = self._eval(x, 1)
-        return r, v * dr
 
 
 _PROFILES = {"flat": FlatRoad, "sine": SineRoad, "step": StepRoad, "ramp": RampRoad,
