@@ -499,7 +499,6 @@ class ISO8608Road(_CubicProfile):
         return self._cubic(xp, order)
 
 
-
 _PROFILES = {"flat": FlatRoad, "sine": SineRoad, "step": StepRoad, "ramp": RampRoad,
              "tabulated": TabulatedRoad, "iso8608": ISO8608Road}
 
