@@ -121,6 +121,22 @@ class VbfmuBridge(VbfmuSlave):
         self._kappa = float((lam.max() * p["rho"] / p["EI"]) ** 0.25)
         self._phi_mid = self._basis.phi(p["L"] / 2.0)
         self._props = {}
+        # [q; qd; V (-cm eta_d - w2 eta)] = Ymap eta.ravel();  qdd = that - V V^T phi^T F
+        n = self.n
+        Ymap = np.zeros((3, n, n, 2))
+        Ymap[0, :, :, 0] = V
+        Ymap[1, :, :, 1] = V
+        Ymap[2, :, :, 0] = -V * lam
+        Ymap[2, :, :, 1] = -V * self._cm
+        self._Ymap = Ymap.reshape(3 * n, 2 * n)
+        self._VVt = V @ V.T
+        self._samplers, self._advances = {}, {}
+        self._phi_mid_row = self._phi_mid[None, :]
+        nc = self.nc
+        self._out_names = ([f"{pre}_{j}" for pre in ("w", "wd", "der_w", "der_wd")
+                            for j in range(1, nc + 1)] + ["w_mid"]
+                           + [f"q{i}" for i in range(1, n + 1)]
+                           + [f"qd{i}" for i in range(1, n + 1)])
 
     def _init_state(self):
         self._eta = np.zeros((self.n, 2))
@@ -129,8 +145,16 @@ class VbfmuBridge(VbfmuSlave):
         """Per-mode map of a substep ``hs``: ``(Phi, W)`` with
         ``eta(hs) = Phi eta + sum_k W[k] Q(tau_k)`` for the modal force sampled at
         ``tau_k = 0, hs/2, hs`` (exact for a force quadratic over the substep; cached)."""
+        return self._propagator(hs)[:2]
+
+    def _propagator(self, hs: float):
+        """``(Phi, W, P)``: :meth:`propagator` and the same map as one matrix ``P`` of
+        shape (2n, 5n) acting on ``[eta.ravel(); r.ravel()]`` with the basis-coordinate
+        loads ``r[k] = sum_j phi(x_j(tau_k)) F_j(tau_k)`` (the modal projection
+        ``Q = -r V`` folded in; cached per substep length)."""
         P = self._props.get(hs)
         if P is None:
+            n = self.n
             Phi, G = poly_input_propagator(self._A, self._B, hs, order=2)
             G = [g[:, :, 0] for g in G]                    # (n, 2) each
             # rates of the quadratic through the three samples (see quadratic_rates)
@@ -138,7 +162,13 @@ class VbfmuBridge(VbfmuSlave):
                           [-3.0 / hs, 4.0 / hs, -1.0 / hs],
                           [4.0 / hs**2, -8.0 / hs**2, 4.0 / hs**2]])
             W = np.einsum("ik,ins->kns", T, np.array(G))   # (3, n, 2)
-            P = (Phi, W)
+            big = np.zeros((n, 2, 2 * n + 3 * n))
+            idx = np.arange(n)
+            big[idx, :, 2 * idx] = Phi[:, :, 0]
+            big[idx, :, 2 * idx + 1] = Phi[:, :, 1]
+            # eta_i,s += sum_k W[k,i,s] Q[k,i],  Q[k,i] = -sum_m r[k,m] V[m,i]
+            big[:, :, 2 * n:] = -np.einsum("kis,mi->iskm", W, self._V).reshape(n, 2, 3 * n)
+            P = (Phi, W, big.reshape(2 * n, 5 * n))
             if len(self._props) >= max(16, 2**22 // (8 * self.n)):  # oldest out, <= 42 MB
                 del self._props[next(iter(self._props))]
             self._props[hs] = P
@@ -146,18 +176,22 @@ class VbfmuBridge(VbfmuSlave):
 
     def _pieces(self, x, v, h):
         """Substeps ``(start, length)`` of a step ``h``: split where a contact enters or
-        leaves the span, then short enough for :data:`SUBSTEP_PHASE`."""
+        leaves the span, then short enough for :data:`SUBSTEP_PHASE` (``x``, ``v``:
+        lists of floats)."""
         L = self._p["L"]
         cuts = [0.0, h]
-        for xj, vj in zip(x.tolist(), v.tolist(), strict=True):
+        lo, hi = 1e-12 * h, h * (1.0 - 1e-12)
+        for xj, vj in zip(x, v, strict=True):
             if vj != 0.0:
                 for xe in (0.0, L):
                     tc = (xe - xj) / vj
-                    if 1e-12 * h < tc < h * (1.0 - 1e-12):
+                    if lo < tc < hi:
                         cuts.append(tc)
-        cuts.sort()
-        vmax = float(np.max(np.abs(v))) if len(v) else 0.0
+        vmax = max(abs(vj) for vj in v) if v else 0.0
         hs_max = SUBSTEP_PHASE / (self._kappa * vmax) if vmax > 0 else math.inf
+        if len(cuts) == 2 and h <= hs_max:
+            return ((0.0, h),)                 # the usual case: one substep
+        cuts.sort()
         out = []
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             m = max(1, math.ceil((b - a) / hs_max))
@@ -165,50 +199,91 @@ class VbfmuBridge(VbfmuSlave):
             out.extend((a + i * hs, hs) for i in range(m))
         return out
 
+    def _sampler(self, a: float, hs: float):
+        """Matrix ``S`` (6 nc, 5 nc): ``S @ inputs[:5 nc]`` = the contact positions and
+        forces ``[x_j(tau_k); F_j(tau_k)]`` at ``tau_k = a + (0, 1/2, 1) hs``, k-major
+        (cached for substeps starting at 0)."""
+        key = (a, hs)
+        S = self._samplers.get(key)
+        if S is None:
+            nc = self.nc
+            E = np.eye(nc)
+            blocks = []
+            for tau in (a, a + 0.5 * hs, a + hs):      # x + v tau
+                blocks.append(np.hstack([E, tau * E, 0 * E, 0 * E, 0 * E]))
+            for tau in (a, a + 0.5 * hs, a + hs):      # F + dF tau + d2F tau^2 / 2
+                blocks.append(np.hstack([0 * E, 0 * E, E, tau * E, 0.5 * tau * tau * E]))
+            S = np.vstack(blocks)
+            if a == 0.0:
+                if len(self._samplers) >= 64:
+                    del self._samplers[next(iter(self._samplers))]
+                self._samplers[key] = S
+        return S
+
+    def _advance(self, h: float):
+        """Matrix (4 nc, 5 nc): inputs not set again continue along their polynomial,
+        ``[x + v h; v; F + dF h + d2F h^2 / 2; dF + d2F h]`` (cached)."""
+        A = self._advances.get(h)
+        if A is None:
+            nc = self.nc
+            E, Z = np.eye(nc), np.zeros((nc, nc))
+            A = np.block([[E, h * E, Z, Z, Z], [Z, E, Z, Z, Z],
+                          [Z, Z, E, h * E, 0.5 * h * h * E], [Z, Z, Z, E, h * E]])
+            if len(self._advances) >= 256:
+                del self._advances[next(iter(self._advances))]
+            self._advances[h] = A
+        return A
+
     def _step(self, h: float):
-        nc = self.nc
-        x, v, F, dF, d2F = (self._in[i * nc:(i + 1) * nc].copy() for i in range(5))
+        nc, n = self.nc, self.n
+        inp = self._in
+        u = inp[:5 * nc].copy()
         L = self._p["L"]
-        eta = self._eta
-        V, basis = self._V, self._basis
-        for a, hs in self._pieces(x, v, h):
-            tau = np.array([a, a + 0.5 * hs, a + hs])[:, None]            # (3, 1)
-            mask = on_span(x + v * (a + 0.5 * hs), L)                      # whole substep
-            xs = x + v * tau                                               # (3, nc)
-            Fs = np.where(mask, F + dF * tau + 0.5 * d2F * tau * tau, 0.0)
+        e = self._eta.ravel()
+        rows = self._basis.rows
+        ul = u.tolist()
+        xl, vl = ul[:nc], ul[nc:2 * nc]
+        for a, hs in self._pieces(xl, vl, h):
+            y = self._sampler(a, hs) @ u
+            xs, Fs = y[:3 * nc], y[3 * nc:]
+            am = a + 0.5 * hs
+            on = [0.0 <= xj + vj * am <= L for xj, vj in zip(xl, vl, strict=True)]
+            if not all(on):                                 # masked for the whole substep
+                Fs = Fs * np.tile(np.array(on, dtype=float), 3)
             # phi is 0 at both supports, so the samples need no mask of their own
-            PV = (basis.phi(xs.ravel()) @ V).reshape(3, nc, -1)            # (3, nc, n)
-            Q = -np.einsum("kcn,kc->kn", PV, Fs)                           # modal force
-            Phi, W = self.propagator(hs)
-            eta = np.einsum("nij,nj->ni", Phi, eta) + np.einsum("kns,kn->ns", W, Q)
-        self._eta = eta
-        # inputs not set again continue along their polynomial
-        self._in[:nc] = x + v * h
-        self._in[2 * nc:3 * nc] = F + dF * h + 0.5 * d2F * h * h
-        self._in[3 * nc:4 * nc] = dF + d2F * h
+            r = np.matmul(Fs.reshape(3, 1, nc), rows(xs).reshape(3, nc, n))  # (3, 1, n)
+            e = self._propagator(hs)[2] @ np.concatenate((e, r.ravel()))
+        self._eta = e.reshape(n, 2)
+        inp[:4 * nc] = self._advance(h) @ u
 
     def _compute_outputs(self):
-        nc, L = self.nc, self._p["L"]
-        x, v, F = self._in[:nc], self._in[nc:2 * nc], self._in[2 * nc:3 * nc]
-        V, eta = self._V, self._eta
-        mask = on_span(x, L)[:, None]
-        phi, dphi, d2phi = (np.where(mask, r, 0.0) for r in self._basis.eval_all(x))
-        etadd = -(phi @ V).T @ F - self._cm * eta[:, 1] - self._w2 * eta[:, 0]
-        Y = V @ np.column_stack((eta, etadd))              # columns q, qd, qdd
-        R = phi @ Y                                        # w, dw/dt, phi qdd
-        D = dphi @ Y[:, :2]                                # slope, d(slope)/dt
-        w, dw_dt, acc = R[:, 0], R[:, 1], R[:, 2]
-        der_w = dw_dt + v * D[:, 0]
-        if self._p["convective"]:
-            wd = der_w
-            der_wd = acc + 2.0 * v * D[:, 1] + v * v * (d2phi @ Y[:, 0])
-        else:
-            wd = dw_dt
-            der_wd = acc + v * D[:, 1]
-        out = self._out
-        for j, (a, b, c, d) in enumerate(zip(w.tolist(), wd.tolist(), der_w.tolist(),
-                                             der_wd.tolist(), strict=True), start=1):
-            out[f"w_{j}"], out[f"wd_{j}"], out[f"der_w_{j}"], out[f"der_wd_{j}"] = a, b, c, d
-        out["w_mid"] = float(self._phi_mid @ Y[:, 0])
-        for i, (qi, qdi) in enumerate(Y[:, :2].tolist(), start=1):
-            out[f"q{i}"], out[f"qd{i}"] = qi, qdi
+        nc, n, L = self.nc, self.n, self._p["L"]
+        inp = self._in
+        x, F = inp[:nc], inp[2 * nc:3 * nc]
+        xl, vl = x.tolist(), inp[nc:2 * nc].tolist()
+        phi, dphi, d2phi = self._basis._eval(x)
+        if not all(0.0 <= xj <= L for xj in xl):
+            mask = on_span(x, L)[:, None]
+            phi, dphi, d2phi = (np.where(mask, r, 0.0) for r in (phi, dphi, d2phi))
+        # [q; qd; qdd] = V [eta, etadd],  etadd = -V^T phi^T F - cm eta_d - w2 eta
+        Y = self._Ymap @ self._eta.ravel()
+        Y[2 * n:] -= self._VVt @ (F @ phi)
+        # rows phi_j, phi'_j, phi''_j, phi(L/2) times the columns q, qd, qdd
+        R = (np.concatenate((phi, dphi, d2phi, self._phi_mid_row)) @ Y.reshape(3, n).T).tolist()
+        w, wd, der_w, der_wd = [], [], [], []
+        conv = self._p["convective"]
+        for j in range(nc):
+            vj = vl[j]
+            wj, dwj, accj = R[j]
+            sj, sdj = R[nc + j][:2]
+            dw = dwj + vj * sj
+            w.append(wj)
+            der_w.append(dw)
+            if conv:
+                wd.append(dw)
+                der_wd.append(accj + 2.0 * vj * sdj + vj * vj * R[2 * nc + j][0])
+            else:
+                wd.append(dwj)
+                der_wd.append(accj + vj * sdj)
+        vals = w + wd + der_w + der_wd + [R[3 * nc][0]] + Y[:2 * n].tolist()
+        self._out.update(zip(self._out_names, vals, strict=True))

@@ -179,6 +179,8 @@ class LinearVehicleSlave(VbfmuSlave):
         self._out_names = ([f"F_{j}" for j in range(1, nc + 1)]
                            + [f"der_F_{j}" for j in range(1, nc + 1)]
                            + list(self.dofs) + [f"{d}_dot" for d in self.dofs])
+        self._xv_names = ([f"x_{j}" for j in range(1, nc + 1)]
+                          + [f"v_{j}" for j in range(1, nc + 1)])
 
     def _init_state(self):
         nv = self.nv
@@ -231,6 +233,4 @@ class LinearVehicleSlave(VbfmuSlave):
         out.update(zip(self._out_names, vals.tolist(), strict=True))
         speed = self._p["speed"]
         x = (self._p["x_ref0"] + self.offsets + speed * self._t).tolist()
-        for j in range(nc):
-            out[f"x_{j + 1}"] = x[j]
-            out[f"v_{j + 1}"] = speed
+        out.update(zip(self._xv_names, x + [speed] * nc, strict=True))

@@ -296,6 +296,36 @@ class VbfmuSlave(Fmi2Slave):
             self._refresh()
         return True
 
+    # -- fmi2GetReal / fmi2SetReal --------------------------------------------------------
+    def _real_accessors(self):
+        """``(getters, setters)``: value reference -> accessor of every Real variable
+        (rebuilt when variables were registered since; pythonfmu looks each one up and
+        type-checks it on every call)."""
+        acc = self.__dict__.get("_real_acc")
+        if acc is None or acc[0] != len(self.vars):
+            reals = [(vr, v) for vr, v in self.vars.items() if isinstance(v, Real)]
+            acc = (len(self.vars), {vr: v.getter for vr, v in reals},
+                   {vr: v.setter for vr, v in reals if v.setter is not None})
+            self._real_acc = acc
+        return acc[1], acc[2]
+
+    def get_real(self, vrs):
+        getters = self._real_accessors()[0]
+        try:
+            return [float(getters[vr]()) for vr in vrs]
+        except KeyError:
+            return super().get_real(vrs)   # raises pythonfmu's TypeError for the bad one
+
+    def set_real(self, vrs, values):
+        setters = self._real_accessors()[1]
+        try:
+            fns = [setters[vr] for vr in vrs]
+        except KeyError:
+            return super().set_real(vrs, values)
+        for fn, value in zip(fns, values, strict=False):
+            fn(value)
+        return None
+
     # -- FMU state ------------------------------------------------------------------------
     def _get_fmu_state(self) -> dict:
         state = {"_t": self._t, "_p": dict(self._p), "_in": self._in.copy(),

@@ -144,8 +144,10 @@ class CosineBasis(Basis):
     """
 
     def _eval(self, x):
-        a = 2.0 * np.pi * self.k / self.L
-        ax = np.outer(x, a)
+        if not hasattr(self, "_a"):
+            self._a = 2.0 * np.pi * self.k / self.L
+        a = self._a
+        ax = np.multiply.outer(x.ravel(), a)
         c, s = np.cos(ax), np.sin(ax)
         return 1.0 - c, a * s, a * a * c
 
@@ -173,8 +175,10 @@ class SineBasis(Basis):
     """
 
     def _eval(self, x):
-        b = np.pi * self.k / self.L
-        bx = np.outer(x, b)
+        if not hasattr(self, "_b"):
+            self._b = np.pi * self.k / self.L
+        b = self._b
+        bx = np.multiply.outer(x.ravel(), b)
         s, c = np.sin(bx), np.cos(bx)
         return s, b * c, -b * b * s
 
@@ -290,7 +294,7 @@ class ClampedEigenBasis(Basis):
 
     def _eval(self, x):
         b = self.beta
-        bx = np.outer(x, b)
+        bx = np.multiply.outer(x.ravel(), b)
         e1 = np.exp(np.outer(x - self.L, b))  # e^{-b (L - x)}, <= 1 on the span
         e2 = np.exp(-bx)
         c, s = np.cos(bx), np.sin(bx)
@@ -302,7 +306,7 @@ class ClampedEigenBasis(Basis):
 
     def rows(self, x):
         b = self.beta
-        bx = np.multiply.outer(x, b)
+        bx = np.multiply.outer(x.ravel(), b)
         return (self.A * np.exp(bx - self.lam) + self.B * np.exp(-bx) - np.cos(bx)
                 + self.sigma * np.sin(bx))
 
