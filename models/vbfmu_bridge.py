@@ -121,16 +121,17 @@ class VbfmuBridge(VbfmuSlave):
         self._kappa = float((lam.max() * p["rho"] / p["EI"]) ** 0.25)
         self._phi_mid = self._basis.phi(p["L"] / 2.0)
         self._props = {}
-        # [q; qd; V (-cm eta_d - w2 eta)] = Ymap eta.ravel();  qdd = that - V V^T phi^T F
+        # [q; qd; qdd] = Ymap [eta.ravel(); phi^T F],  qdd = V (-cm eta_d - w2 eta) - V V^T phi^T F
         n = self.n
         Ymap = np.zeros((3, n, n, 2))
         Ymap[0, :, :, 0] = V
         Ymap[1, :, :, 1] = V
         Ymap[2, :, :, 0] = -V * lam
         Ymap[2, :, :, 1] = -V * self._cm
-        self._Ymap = Ymap.reshape(3 * n, 2 * n)
-        self._VVt = V @ V.T
-        self._samplers, self._advances = {}, {}
+        # acting on [eta.ravel(); phi^T F]
+        self._Ymap = np.hstack((Ymap.reshape(3 * n, 2 * n),
+                                np.vstack((np.zeros((2 * n, n)), -(V @ V.T)))))
+        self._samplers, self._advances, self._singles = {}, {}, {}
         self._phi_mid_row = self._phi_mid[None, :]
         nc = self.nc
         self._out_names = ([f"{pre}_{j}" for pre in ("w", "wd", "der_w", "der_wd")
@@ -234,18 +235,31 @@ class VbfmuBridge(VbfmuSlave):
             self._advances[h] = A
         return A
 
+    def _single(self, h: float):
+        """``[sampler(0, h); advance(h)]``: samples and advanced inputs of a step done in
+        one substep, from one product (cached)."""
+        M = self._singles.get(h)
+        if M is None:
+            M = np.vstack((self._sampler(0.0, h), self._advance(h)))
+            if len(self._singles) >= 256:
+                del self._singles[next(iter(self._singles))]
+            self._singles[h] = M
+        return M
+
     def _step(self, h: float):
         nc, n = self.nc, self.n
         inp = self._in
-        u = inp[:5 * nc].copy()
+        u = inp[:5 * nc]
         L = self._p["L"]
         e = self._eta.ravel()
         rows = self._basis.rows
         ul = u.tolist()
         xl, vl = ul[:nc], ul[nc:2 * nc]
-        for a, hs in self._pieces(xl, vl, h):
-            y = self._sampler(a, hs) @ u
-            xs, Fs = y[:3 * nc], y[3 * nc:]
+        pieces = self._pieces(xl, vl, h)
+        one = len(pieces) == 1
+        for a, hs in pieces:
+            y = (self._single(h) if one else self._sampler(a, hs)) @ u
+            xs, Fs = y[:3 * nc], y[3 * nc:6 * nc]
             am = a + 0.5 * hs
             on = [0.0 <= xj + vj * am <= L for xj, vj in zip(xl, vl, strict=True)]
             if not all(on):                                 # masked for the whole substep
@@ -254,7 +268,8 @@ class VbfmuBridge(VbfmuSlave):
             r = np.matmul(Fs.reshape(3, 1, nc), rows(xs).reshape(3, nc, n))  # (3, 1, n)
             e = self._propagator(hs)[2] @ np.concatenate((e, r.ravel()))
         self._eta = e.reshape(n, 2)
-        inp[:4 * nc] = self._advance(h) @ u
+        # inputs not set again continue along their polynomial
+        inp[:4 * nc] = y[6 * nc:] if one else self._advance(h) @ u
 
     def _compute_outputs(self):
         nc, n, L = self.nc, self.n, self._p["L"]
@@ -266,8 +281,7 @@ class VbfmuBridge(VbfmuSlave):
             mask = on_span(x, L)[:, None]
             phi, dphi, d2phi = (np.where(mask, r, 0.0) for r in (phi, dphi, d2phi))
         # [q; qd; qdd] = V [eta, etadd],  etadd = -V^T phi^T F - cm eta_d - w2 eta
-        Y = self._Ymap @ self._eta.ravel()
-        Y[2 * n:] -= self._VVt @ (F @ phi)
+        Y = self._Ymap @ np.concatenate((self._eta.ravel(), F @ phi))
         # rows phi_j, phi'_j, phi''_j, phi(L/2) times the columns q, qd, qdd
         R = (np.concatenate((phi, dphi, d2phi, self._phi_mid_row)) @ Y.reshape(3, n).T).tolist()
         w, wd, der_w, der_wd = [], [], [], []

@@ -219,8 +219,11 @@ class LinearVehicleSlave(VbfmuSlave):
             z = z.copy()
             z[nv:] += self._jump @ np.where(new, imp, 0.0)
             self._imp_seen = imp.copy()
-        self.propagator(h)
-        _, _, PG, Adv = self._props[h]
+        P = self._props.get(h)
+        if P is None:
+            self.propagator(h)
+            P = self._props[h]
+        _, _, PG, Adv = P
         p = self._in[:6 * nc]
         self._z = PG @ np.concatenate((z, p))
         # inputs not set again continue along their polynomial
@@ -231,6 +234,8 @@ class LinearVehicleSlave(VbfmuSlave):
         vals = self._Y @ np.concatenate((self._z, self._in[:4 * nc])) + self._y0
         out = self._out
         out.update(zip(self._out_names, vals.tolist(), strict=True))
-        speed = self._p["speed"]
-        x = (self._p["x_ref0"] + self.offsets + speed * self._t).tolist()
+        p = self._p
+        speed, x0 = p["speed"], p["x_ref0"]
+        st = speed * self._t
+        x = [x0 + o + st for o in self.offsets.tolist()]
         out.update(zip(self._xv_names, x + [speed] * nc, strict=True))
