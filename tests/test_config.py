@@ -3,6 +3,7 @@
 import textwrap
 
 import pytest
+from config_helpers import assert_config_error
 
 from vbfmu.config import load_experiment
 from vbfmu.errors import ConfigError
@@ -46,14 +47,7 @@ def test_seed_loads():
     ],
 )
 def test_bad_input_names_file_and_key(tmp_path, old, new, key, words):
-    p = _seed_with(tmp_path, old, new)
-    with pytest.raises(ConfigError) as ei:
-        load_experiment(p)
-    msg = str(ei.value)
-    assert "\n" not in msg
-    assert msg.startswith(str(p))
-    assert ei.value.key == key
-    assert words in msg
+    assert_config_error(_seed_with(tmp_path, old, new), key, words)
 
 
 def test_malformed_yaml_and_missing_file(tmp_path):

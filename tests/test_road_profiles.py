@@ -5,6 +5,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from config_helpers import assert_config_error
 
 from vbfmu.config import load_experiment
 from vbfmu.errors import ConfigError
@@ -156,13 +157,7 @@ def test_csv_profile_relative_to_the_experiment(tmp_path):
 def test_bad_road_input_is_one_line_naming_the_key(tmp_path, csv, road, key, words):
     if csv is not None:
         (tmp_path / "prof.csv").write_text(csv)
-    p = _exp(tmp_path, road)
-    with pytest.raises(ConfigError) as ei:
-        load_experiment(p)
-    msg = str(ei.value)
-    assert "\n" not in msg and msg.startswith(str(p))
-    assert ei.value.key == key
-    assert words in msg
+    assert_config_error(_exp(tmp_path, road), key, words)
 
 
 def test_road_profiles_from_yaml(tmp_path):

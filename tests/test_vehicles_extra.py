@@ -5,6 +5,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from config_helpers import assert_config_error
 
 from vbfmu.config import load_experiment
 from vbfmu.errors import ConfigError
@@ -158,13 +159,7 @@ def test_linear_quarter_car_from_yaml_equals_quarter_car(tmp_path):
 ])
 def test_bad_linear_vehicle_yaml_names_the_key(tmp_path, old, new, key, words):
     assert old in LINEAR
-    p = _write(tmp_path, LINEAR.replace(old, new))
-    with pytest.raises(ConfigError) as ei:
-        load_experiment(p)
-    msg = str(ei.value)
-    assert "\n" not in msg and msg.startswith(str(p))
-    assert ei.value.key == key
-    assert words in msg
+    assert_config_error(_write(tmp_path, LINEAR.replace(old, new)), key, words)
 
 
 def test_quarter_car_and_sprung_mass_from_yaml(tmp_path):
