@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .physics.statics import static_coordinates, static_loads
 from .results import write_json
 
 
@@ -20,17 +21,9 @@ def static_midspan(scenario, t) -> np.ndarray:
     ``w_st(t) = -phi(L/2) K_b^-1 sum_j phi(x_j(t))^T P_j``, in the same basis as the run
     (the static limit of the dynamic solution).
     """
-    from .physics.coupled import CoupledModel
-
-    model = CoupledModel.from_scenario(scenario)
     br = scenario.bridge
-    t = np.atleast_1d(np.asarray(t, dtype=float))
-    Qb = np.zeros((t.size, br.n))
-    for j in range(model.nc):
-        x = model.x_ref0 + model.offsets[j] + model.v * t
-        Phi, _ = model.rows(x)
-        Qb -= Phi * model.P[j]
-    q_st = np.linalg.solve(br.K, Qb.T).T
+    x = scenario.contact_positions(np.atleast_1d(np.asarray(t, dtype=float)))
+    q_st = static_coordinates(br, x, static_loads(scenario.vehicle, scenario.gravity))
     return q_st @ br.basis.phi(0.5 * br.params.L)
 
 
@@ -41,12 +34,9 @@ def dynamic_amplification(result, scenario) -> dict | None:
     ``DAF = max_t |w_mid(t)| / max_t |w_st(t)|`` with :func:`static_midspan` evaluated at
     the contact positions of every output time.
     """
-    from .physics.coupled import CoupledModel
-
     if scenario.bridge is None or result.time.size == 0 or "bridge.w_mid" not in result.channels:
         return None
-    P = CoupledModel.from_scenario(scenario).P
-    if not np.any(P):
+    if not np.any(static_loads(scenario.vehicle, scenario.gravity)):
         return None
     w_st = static_midspan(scenario, result.time)
     st = float(np.max(np.abs(w_st)))

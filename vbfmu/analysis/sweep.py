@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
+from ..physics.statics import static_coordinates, static_loads
 from ..results import atomic_write, write_json
 
 #: response key -> short description (schema: ``sweep.responses``)
@@ -66,48 +67,6 @@ SAMPLING_MODES = 6
 # ---------------------------------------------------------------------------------------
 # static reference
 # ---------------------------------------------------------------------------------------
-
-
-def static_loads(vehicle, gravity: bool) -> np.ndarray:
-    """Constant contact loads ``P_j = preload_j + [gravity] weight_j`` [N], compression
-    positive, shape (nc,): what the vehicle puts on the bridge at rest."""
-    P = vehicle.preloads().astype(float)
-    if gravity:
-        P = P + vehicle.static_weights()
-    return P
-
-
-def static_coordinates(bridge, x_loads, P, K_inv=None) -> np.ndarray:
-    """Static bridge coordinates under loads ``P`` [N] at positions ``x_loads`` [m].
-
-    Solves ``K_b q = -Phi(x)^T P`` (a load off the span carries no weight of the bridge).
-
-    Parameters
-    ----------
-    bridge : vbfmu.physics.bridge.Bridge
-    x_loads : array_like, shape (ns, nc)
-        Load positions for ``ns`` load configurations.
-    P : array_like, shape (nc,)
-        Loads, compression (downward) positive [N].
-    K_inv : ndarray, shape (n, n), optional
-        ``K_b^-1`` when it is reused over many calls.
-
-    Returns
-    -------
-    ndarray, shape (ns, n)
-        Basis coordinates [m].
-    """
-    from ..physics.contact import contact_rows
-
-    x = np.atleast_2d(np.asarray(x_loads, dtype=float))
-    P = np.asarray(P, dtype=float)
-    Q = np.zeros((x.shape[0], bridge.n))
-    for j in range(x.shape[1]):
-        Phi, _ = contact_rows(bridge.basis, x[:, j])
-        Q -= Phi * P[j]
-    if K_inv is not None:
-        return Q @ K_inv  # K_b is symmetric
-    return np.linalg.solve(bridge.K, Q.T).T
 
 
 @dataclass
