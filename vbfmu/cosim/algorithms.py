@@ -105,12 +105,9 @@ class Algorithm:
         c.read_ground(t1, replace)
 
 
-@register
-class GaussSeidel(Algorithm):
-    """Sequential: the vehicle steps on the extrapolated ground motion, then the ground
-    steps on the contact force interpolated between the vehicle's outputs."""
-
-    name = "gauss-seidel"
+class _FlatLoop(Algorithm):
+    """Base of the explicit schemes: the hot loop's objects looked up once, and a
+    sequential vehicle-then-ground step for event steps."""
 
     def __init__(self, coupling: Coupling, **options):
         super().__init__(coupling, **options)
@@ -118,16 +115,33 @@ class GaussSeidel(Algorithm):
         # the hot loop, flattened: bound methods and objects looked up once
         self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
                       c.vehicle.doStep, c.ground.doStep)
-        self._n = 0
+        self._n = 0  # fast-path steps, each one doStep per unit
+
+    def _sequential(self, t, t1, impulse):
+        """Vehicle first, then the ground on the vehicle's new outputs (the general path)."""
+        slot_k = self.c.vring.newest
+        self._vehicle_step(t, t1, impulse)
+        self._ground_step(t, t1, slot_k)
+
+    def counts(self) -> dict:
+        k = dict(self.counters)
+        k["doStep_vehicle"] += self._n
+        k["doStep_ground"] += self._n
+        return k
+
+
+@register
+class GaussSeidel(_FlatLoop):
+    """Sequential: the vehicle steps on the extrapolated ground motion, then the ground
+    steps on the contact force interpolated between the vehicle's outputs."""
+
+    name = "gauss-seidel"
 
     def _step_impl(self, t, t1, impulse):
         if impulse is not None:
-            slot_k = self.c.vring.newest
-            self._vehicle_step(t, t1, impulse)
-            self._ground_step(t, t1, slot_k)
+            self._sequential(t, t1, impulse)
             return
         vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
-        slot_k = vring.newest
         h = t1 - t
         to_v.fill(t)
         vin.send()
@@ -139,15 +153,9 @@ class GaussSeidel(Algorithm):
         to_v.push(gring.read(t1))
         self._n += 1
 
-    def counts(self) -> dict:
-        k = dict(self.counters)
-        k["doStep_vehicle"] += self._n
-        k["doStep_ground"] += self._n
-        return k
-
 
 @register
-class Jacobi(Algorithm):
+class Jacobi(_FlatLoop):
     """Parallel: both units step on inputs extrapolated from the outputs at ``t``.
 
     At an impulse the vehicle's outputs at ``t`` do not yet show the impulse (it acts at
@@ -158,22 +166,9 @@ class Jacobi(Algorithm):
 
     def _step_impl(self, t, t1, impulse):
         if impulse is not None:
-            GaussSeidel._step_impl(self, t, t1, impulse)
+            self._sequential(t, t1, impulse)
             return
         self._plain(t, t1, impulse)
-
-    def __init__(self, coupling: Coupling, **options):
-        super().__init__(coupling, **options)
-        c = coupling
-        self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
-                      c.vehicle.doStep, c.ground.doStep)
-        self._n = 0
-
-    def counts(self) -> dict:
-        k = dict(self.counters)
-        k["doStep_vehicle"] += self._n
-        k["doStep_ground"] += self._n
-        return k
 
     def _plain(self, t, t1, impulse):
         """The parallel step (the impulse, if any, set before the doStep)."""
