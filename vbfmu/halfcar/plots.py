@@ -50,13 +50,28 @@ def _speed_axis(ax, Lr: float):
     return top
 
 
-def amplitude_figure(study, dofs, axes: str = "linear"):
-    """Figure with one amplitude panel per DOF in ``dofs`` (resonances marked)."""
+def _frf_figure(study, dofs, axes, panel, title):
+    """One panel per DOF over omega: ``panel(ax, dof)`` draws it, the rest is shared
+    (resonances, grid, speed axis on top, labels)."""
     plt = _pyplot()
     fig, axs = plt.subplots(len(dofs), 1, sharex=True, figsize=(7.5, 1.9 + 1.9 * len(dofs)),
                             squeeze=False, layout="constrained")
-    w = study.frf.omega
     for k, (ax, dof) in enumerate(zip(axs[:, 0], dofs, strict=True)):
+        panel(ax, dof)
+        _decorate(ax, study, axes, show_labels=(k == 0))
+        if k == 0:
+            _speed_axis(ax, study.Lr)
+    axs[-1, 0].set_xlabel("circular frequency omega = v / Lr [rad/s]  "
+                          "(dotted: damped natural frequencies)")
+    fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def amplitude_figure(study, dofs, axes: str = "linear"):
+    """Figure with one amplitude panel per DOF in ``dofs`` (resonances marked)."""
+    w = study.frf.omega
+
+    def panel(ax, dof):
         A = np.abs(study.frf[dof])
         ax.plot(w, A, lw=1.3, color="C0")
         pk = study.frf.peaks(dof)
@@ -67,33 +82,22 @@ def amplitude_figure(study, dofs, axes: str = "linear"):
         if axes == "log":
             ax.set_yscale("log")
         ax.set_ylabel(f"{LABELS.get(dof, dof)}\namplitude [{_unit(dof)}]", fontsize=8)
-        _decorate(ax, study, axes, show_labels=(k == 0))
-        if k == 0:
-            _speed_axis(ax, study.Lr)
-    axs[-1, 0].set_xlabel("circular frequency omega = v / Lr [rad/s]  "
-                          "(dotted: damped natural frequencies)")
-    fig.suptitle(f"{study.name}: amplitude response, road y0 = {study.y0:g} m, "
-                 f"Lr = {study.Lr:g} m", fontsize=10)
-    return fig
+
+    return _frf_figure(study, dofs, axes, panel,
+                       f"{study.name}: amplitude response, road y0 = {study.y0:g} m, "
+                       f"Lr = {study.Lr:g} m")
 
 
 def phase_figure(study, dofs, axes: str = "linear"):
     """Figure with one phase panel per DOF (``x = A sin(omega t + phi)``, unwrapped)."""
-    plt = _pyplot()
-    fig, axs = plt.subplots(len(dofs), 1, sharex=True, figsize=(7.5, 1.9 + 1.9 * len(dofs)),
-                            squeeze=False, layout="constrained")
     w = study.frf.omega
-    for k, (ax, dof) in enumerate(zip(axs[:, 0], dofs, strict=True)):
+
+    def panel(ax, dof):
         ax.plot(w, np.unwrap(np.angle(study.frf[dof])), lw=1.3, color="C1")
         ax.set_ylabel(f"{LABELS.get(dof, dof)}\nphase phi [rad]", fontsize=8)
-        _decorate(ax, study, axes, show_labels=(k == 0))
-        if k == 0:
-            _speed_axis(ax, study.Lr)
-    axs[-1, 0].set_xlabel("circular frequency omega = v / Lr [rad/s]  "
-                          "(dotted: damped natural frequencies)")
-    fig.suptitle(f"{study.name}: phase response (x = A sin(omega t + phi), unwrapped)",
-                 fontsize=10)
-    return fig
+
+    return _frf_figure(study, dofs, axes, panel,
+                       f"{study.name}: phase response (x = A sin(omega t + phi), unwrapped)")
 
 
 def write_plots(study, out_dir) -> list[Path]:
