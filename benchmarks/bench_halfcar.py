@@ -9,25 +9,15 @@ from __future__ import annotations
 
 import argparse
 import platform
-import time
 
 import numpy as np
+from _timing import best_of
 
 from vbfmu.halfcar.frf import road_forcing, sine_road_response
 from vbfmu.halfcar.modal import modal_analysis
 from vbfmu.physics.halfcar import HalfCarParams, halfcar_vehicle
 
 Y0, LR = 0.08, 10.0
-
-
-def best_of(fn, repeat: int) -> tuple[float, object]:
-    """Smallest wall time of ``repeat`` calls [s], and the last result."""
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
 
 
 def loop_frf(vehicle, omega):

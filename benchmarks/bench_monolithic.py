@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from _timing import best_of
 from scipy.integrate import solve_ivp
 
 from vbfmu.config.loader import validate_experiment
@@ -53,15 +54,6 @@ def baseline(sc, rtol, atol):
            "vehicle.y2_dot": ud[:, 1],
            "bridge.w_mid": q @ sc.bridge.basis.phi(0.5 * sc.bridge.params.L)}
     return wall, sol.nfev, out
-
-
-def timed(fn, repeat):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 def agreement(res, ref: dict) -> float:
@@ -100,7 +92,7 @@ def main(argv=None) -> int:
           f"| 1.0 | - |")
     for method in ("DOP853", "LSODA"):
         solve_monolithic(sc, rtol=rtol, atol=atol, method=method)  # warm-up
-        t, r = timed(lambda m=method: solve_monolithic(sc, rtol=rtol, atol=atol, method=m),
+        t, r = best_of(lambda m=method: solve_monolithic(sc, rtol=rtol, atol=atol, method=m),
                      args.repeat)
         err = agreement(r, ref)
         flag = "" if err <= 1e-6 else "  (DIFFERS > 1e-6)"
@@ -116,7 +108,7 @@ def main(argv=None) -> int:
         scn = seed_scenario(t_end=args.scan_t_end, n_modes=n, basis="eigen")
         wmax = float(np.sqrt(CoupledModel.from_scenario(scn).bridge.K[-1, -1]
                              / scn.bridge.M[-1, -1]))
-        t, r = timed(lambda s=scn: solve_monolithic(s, rtol=rtol, atol=atol), 1)
+        t, r = best_of(lambda s=scn: solve_monolithic(s, rtol=rtol, atol=atol), 1)
         c = r.counters
         if n <= args.baseline_max_n:
             tb, _, refn = baseline(scn, rtol, atol)
