@@ -47,15 +47,9 @@ def per_call(fn, n: int, repeat: int = 3) -> float:
     return best * 1e6
 
 
-def bench_vehicle(sc, path, n):
-    from models.vbfmu_vehicle_rigid_2dof import VbfmuVehicleRigid2Dof
-
-    sv = vehicle_start_values(sc)
-    ins = [f"{p}_{j}" for p in ("w", "wd", "der_w", "der_wd") for j in (1, 2)]
-    outs = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in (1, 2)]
-    s = Slave(path, "bench_car", sv)
-    vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
-    vals = [1e-4] * len(ins)
+def through_fmpy(s, vin, vals, vout, n) -> tuple[float, float]:
+    """[us] per doStep, and per setReal + doStep + getReal, of the open slave ``s``
+    (closed afterwards)."""
     fmu = per_call(lambda k: s.fmu.doStep(k * H, H), n)
 
     def exchange(k):
@@ -65,6 +59,19 @@ def bench_vehicle(sc, path, n):
 
     exch = per_call(exchange, n)
     s.close()
+    return fmu, exch
+
+
+def bench_vehicle(sc, path, n):
+    from models.vbfmu_vehicle_rigid_2dof import VbfmuVehicleRigid2Dof
+
+    sv = vehicle_start_values(sc)
+    ins = [f"{p}_{j}" for p in ("w", "wd", "der_w", "der_wd") for j in (1, 2)]
+    outs = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in (1, 2)]
+    s = Slave(path, "bench_car", sv)
+    vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
+    vals = [1e-4] * len(ins)
+    fmu, exch = through_fmpy(s, vin, vals, vout, n)
     structure, _ = st.vehicle_structure(sc)
     d = VbfmuVehicleRigid2Dof(instance_name="bench", structure=structure)
     for name, v in sv.items():
@@ -92,15 +99,7 @@ def bench_bridge(sc, path, n):
     s = Slave(path, "bench_bridge", bv)
     s.set(dict(zip(ins, vals, strict=True)))
     vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
-    fmu = per_call(lambda k: s.fmu.doStep(k * H, H), n)
-
-    def exchange(k):
-        s.fmu.setReal(vin, vals)
-        s.fmu.doStep(k * H, H)
-        s.fmu.getReal(vout)
-
-    exch = per_call(exchange, n)
-    s.close()
+    fmu, exch = through_fmpy(s, vin, vals, vout, n)
     structure, _ = st.bridge_structure(sc)
     d = VbfmuBridge(instance_name="bench", structure=structure)
     for name, v in bv.items():
