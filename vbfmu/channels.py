@@ -56,7 +56,7 @@ def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
     model = CoupledModel.from_scenario(scenario)
     t = np.atleast_1d(np.asarray(t, dtype=float))
     nt = t.size
-    n, nv, nc = model.n, model.nv, model.nc
+    n, nv = model.n, model.nv
     u = np.zeros((nt, 0)) if u is None else np.asarray(u, dtype=float).reshape(nt, nv)
     ud = np.zeros((nt, 0)) if ud is None else np.asarray(ud, dtype=float).reshape(nt, nv)
     out: dict[str, np.ndarray] = {}
@@ -67,9 +67,6 @@ def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
         out[f"vehicle.{d}_dot"] = ud[:, i].copy()
 
     x = model.x_ref0 + model.offsets[None, :] + model.v * t[:, None]  # (nt, nc)
-    r, rd = model.road_motion(x.ravel())
-    g = r.reshape(nt, nc).copy()
-    gd = rd.reshape(nt, nc).copy()
     if n:
         q = np.asarray(q, dtype=float).reshape(nt, n)
         qd = np.asarray(qd, dtype=float).reshape(nt, n)
@@ -77,15 +74,8 @@ def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
             out[f"bridge.q{i + 1}"] = q[:, i].copy()
         L = scenario.bridge.params.L
         out["bridge.w_mid"] = q @ scenario.bridge.basis.phi(0.5 * L)
-        for j in range(nc):
-            Phi, dPhi = model.rows(x[:, j])
-            g[:, j] += np.einsum("ti,ti->t", Phi, q)
-            gd[:, j] += np.einsum("ti,ti->t", Phi, qd)
-            if model.convective:
-                gd[:, j] += model.v * np.einsum("ti,ti->t", dPhi, q)
-    Su = u @ model.S.T if nv else np.zeros((nt, nc))
-    Sud = ud @ model.S.T if nv else np.zeros((nt, nc))
-    F = model.P[None, :] - model.k * (Su - g) - model.c * (Sud - gd)
+    g, gd = model.ground(t, q, qd)
+    F = model.vehicle.contact_forces(u, ud, g, gd, model.gravity)
     for j, c in enumerate(scenario.vehicle.contacts):
         out[f"contact.{c.name}.x"] = x[:, j].copy()
         out[f"contact.{c.name}.w"] = g[:, j].copy()

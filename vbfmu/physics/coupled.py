@@ -111,26 +111,32 @@ class CoupledModel:
     def ground(self, t, q, qd):
         """Ground displacement g_j [m] and the velocity g_j' [m/s] the tire damper sees.
 
-        ``q``, ``qd`` are bridge basis coordinates, shape (n,) (ignored without a bridge).
+        ``t`` is a time [s] with ``q``, ``qd`` the bridge basis coordinates, shape (n,),
+        giving shape (nc,); or times, shape (nt,), with ``q``, ``qd`` of shape (nt, n),
+        giving (nt, nc). ``q``, ``qd`` are ignored without a bridge.
         """
-        x = self.positions(t)
-        Phi, dPhi = self.rows(x)
-        r, rd = self.road_motion(x)
+        scalar = np.ndim(t) == 0
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        x = self.x_ref0 + self.offsets[None, :] + self.v * t[:, None]  # (nt, nc)
+        r, rd = self.road_motion(x.ravel())
+        g = r.reshape(x.shape).copy()
+        gd = rd.reshape(x.shape).copy()
         if self.n:
-            g = Phi @ q + r
-            gd = Phi @ qd + rd
-            if self.convective:
-                gd = gd + self.v * (dPhi @ q)
-        else:
-            g, gd = r, rd
-        return g, gd
+            q = np.asarray(q, dtype=float).reshape(t.size, self.n)
+            qd = np.asarray(qd, dtype=float).reshape(t.size, self.n)
+            for j in range(self.nc):
+                Phi, dPhi = self.rows(x[:, j])
+                g[:, j] += np.einsum("ti,ti->t", Phi, q)
+                gd[:, j] += np.einsum("ti,ti->t", Phi, qd)
+                if self.convective:
+                    gd[:, j] += self.v * np.einsum("ti,ti->t", dPhi, q)
+        return (g[0], gd[0]) if scalar else (g, gd)
 
     def contact_forces(self, t, q, qd, u, ud) -> np.ndarray:
-        """Contact forces F_j [N], compression positive, shape (nc,)."""
+        """Contact forces F_j [N], compression positive: shape (nc,), or (nt, nc) for
+        times ``t`` of shape (nt,) with states stacked by row (see :meth:`ground`)."""
         g, gd = self.ground(t, q, qd)
-        Su = self.S @ np.asarray(u, dtype=float) if self.nv else np.zeros(self.nc)
-        Sud = self.S @ np.asarray(ud, dtype=float) if self.nv else np.zeros(self.nc)
-        return self.P - self.k * (Su - g) - self.c * (Sud - gd)
+        return self.vehicle.contact_forces(u, ud, g, gd, self.gravity)
 
     # -- dense matrices ------------------------------------------------------------------
     def mass_matrix(self) -> np.ndarray:

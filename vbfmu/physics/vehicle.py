@@ -154,22 +154,27 @@ class LinearVehicle:
 
         Parameters
         ----------
-        u, ud : ndarray, shape (nv,)
-            Vehicle displacements and velocities.
-        w, wd : ndarray, shape (nc,)
+        u, ud : ndarray, shape (nv,) or (nt, nv)
+            Vehicle displacements and velocities (``None`` for a vehicle without DOFs).
+        w, wd : ndarray, shape (nc,) or (nt, nc)
             Ground displacement [m] and its total time derivative [m/s] under each contact.
         gravity : bool
             Add the static weight shares.
+
+        Returns
+        -------
+        ndarray, shape of ``w``
         """
-        S = self.contact_selector()
-        F = self.preloads() - self.k_tire * (S @ u - w) - self.c_tire * (S @ ud - wd)
+        w = np.asarray(w, dtype=float)
+        wd = np.asarray(wd, dtype=float)
+        St = self.contact_selector().T
+        lead = w.shape[:-1]
+        Su = np.asarray(u, dtype=float).reshape(*lead, self.nv) @ St if self.nv else 0.0
+        Sud = np.asarray(ud, dtype=float).reshape(*lead, self.nv) @ St if self.nv else 0.0
+        F = self.preloads() - self.k_tire * (Su - w) - self.c_tire * (Sud - wd)
         if gravity:
             F = F + self.static_weights()
         return F
-
-    def generalized_tire_force(self, F_dynamic) -> np.ndarray:
-        """Generalized force on the vehicle DOFs from the dynamic contact forces [N]."""
-        return self.contact_selector().T @ np.asarray(F_dynamic, dtype=float)
 
 
 # ---------------------------------------------------------------------------------------
