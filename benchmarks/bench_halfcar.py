@@ -13,8 +13,8 @@ import platform
 import numpy as np
 from _timing import best_of
 
-from vbfmu.halfcar.frf import road_forcing, sine_road_response
-from vbfmu.halfcar.modal import modal_analysis
+from vbfmu.analysis.frf import road_forcing, sine_road_response
+from vbfmu.analysis.modal import modal_analysis
 from vbfmu.physics.halfcar import HalfCarParams, halfcar_vehicle
 
 Y0, LR = 0.08, 10.0

@@ -6,8 +6,8 @@ import json
 import pytest
 
 from vbfmu.cli import main
-from vbfmu.commands.compare import resolve_tolerances
-from vbfmu.commands.convergence import measured_order
+from vbfmu.analysis.compare import resolve_tolerances
+from vbfmu.analysis.convergence import measured_order
 from vbfmu.errors import ConfigError
 
 SEED = "experiments/seed_bridge.yaml"

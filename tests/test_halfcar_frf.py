@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from vbfmu.halfcar.frf import frequency_response, road_forcing, sine_road_response
-from vbfmu.halfcar.modal import damped_modes
+from vbfmu.analysis.frf import frequency_response, road_forcing, sine_road_response
+from vbfmu.analysis.modal import damped_modes
 from vbfmu.physics.halfcar import (
     HalfCarParams,
     halfcar_matrices,

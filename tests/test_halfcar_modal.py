@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from vbfmu.halfcar.modal import (
+from vbfmu.analysis.modal import (
     PROPORTIONAL_RTOL,
     damped_modes,
     modal_analysis,

@@ -40,9 +40,9 @@ def test_halfcar_fmu_recovers_the_seed_frequency_response(fmu_dir):
     On a rigid road nothing feeds back into the ground, so the communication step h only
     costs the reconstruction of the road input inside each step (second order in w h:
     measured 1.5 % at w h = 0.3, 0.06 % at w h = 0.06); h keeps w h <= 0.1 here."""
+    from vbfmu.analysis.frf import sine_road_response
     from vbfmu.config.loader import validate_experiment
     from vbfmu.cosim import run_cosim
-    from vbfmu.halfcar.frf import sine_road_response
     from vbfmu.scenario import build_scenario
 
     y0, Lr = 0.08, 10.0

@@ -51,6 +51,9 @@ def _parser() -> tuple[argparse.ArgumentParser, dict]:
 
 def main(argv=None) -> int:
     """Entry point of the ``vbfmu`` console script."""
+    import os
+
+    os.environ.setdefault("MPLBACKEND", "Agg")  # the commands write figures to files
     parser, modules = _parser()
     args = parser.parse_args(argv)
     if not args.command:

@@ -271,11 +271,9 @@ def plot_comfort_psd(result, scenario, path, dof: str | None = None,
 
     Returns the path written.
     """
-    import matplotlib
+    from ..plots._pyplot import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     dof = body_dof(scenario, dof)
     t, a = _body_signal(result, scenario, dof, t_skip)
     fs = 1.0 / float(np.mean(np.diff(t)))

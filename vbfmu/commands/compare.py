@@ -10,11 +10,8 @@ channel names or shell patterns such as ``vehicle.*``).
 from __future__ import annotations
 
 import argparse
-import fnmatch
 import sys
 from pathlib import Path
-
-import numpy as np
 
 
 def register(subparsers) -> None:
@@ -67,41 +64,13 @@ def overridden(exp, args):
     return with_overrides(exp, upd) if upd else exp
 
 
-def resolve_tolerances(tolerance: dict, channels, source=None) -> dict[str, float]:
-    """Channel -> tolerance from exact names and shell patterns.
-
-    A channel takes the tolerance of its exact name, else of the longest pattern that
-    matches it.
-
-    Raises
-    ------
-    ConfigError
-        A key that matches no channel (a typo would otherwise pass silently).
-    """
-    from ..errors import ConfigError
-
-    out: dict[str, float] = {}
-    chosen: dict[str, str] = {}
-    for key, tol in tolerance.items():
-        hits = [c for c in channels if c == key or fnmatch.fnmatchcase(c, key)]
-        if not hits:
-            raise ConfigError(f"matches no result channel; channels are "
-                              f"{', '.join(channels)}", source, f"compare.tolerance.{key}")
-        for c in hits:
-            prev = chosen.get(c)
-            exact = c == key
-            better = prev is None or (exact and prev != c) or (
-                prev != c and not exact and len(key) > len(prev))
-            if better:
-                out[c], chosen[c] = float(tol), key
-    return out
-
-
 def run(args: argparse.Namespace) -> int:
+    from ..analysis.compare import compare_results
     from ..config import load_experiment
     from ..cosim import run_cosim
     from ..errors import VbfmuError
     from ..monolithic import solve_monolithic
+    from ..plots.compare import plot_overlay
     from ..results import write_json
     from ..scenario import build_scenario
 
@@ -114,24 +83,14 @@ def run(args: argparse.Namespace) -> int:
     cos = run_cosim(sc, progress=False if args.quiet else None, fmu_dir=args.fmu_dir)
     if not cos.success:
         raise VbfmuError(f"co-simulation {cos.status}: {cos.message}")
-    names = [k for k in cos.channels if k in ref.channels]
-    tol = resolve_tolerances(dict(exp.compare.tolerance), names, exp.source)
-    err = cos.compare(ref, names)
-    peaks = ref.peaks()
-    rows = []
-    failed = []
-    for k in names:
-        e = err[k]
-        t = tol.get(k)
-        ok = None if t is None else bool(e["rel_peak"] <= t)
-        if ok is False:
-            failed.append(k)
-        rows.append({"channel": k, "peak": peaks[k], **e, "tolerance": t, "pass": ok})
+    cmp = compare_results(cos, ref, exp.compare.tolerance, exp.source)
+    rows, tol = cmp.rows, cmp.tolerance
     shown = rows if (args.all or not tol) else [r for r in rows if r["tolerance"] is not None]
     m = exp.master
-    print(f"{sc.name}: co-simulation ({m.algorithm}, h = {m.step:g} s, extrapolation "
-          f"{m.extrapolation}) vs monolithic ({exp.monolithic.method}, rtol "
-          f"{ref.info['error_control']['rtol']:g})")
+    head = (f"{sc.name}: co-simulation ({m.algorithm}, h = {m.step:g} s, extrapolation "
+            f"{m.extrapolation}) vs monolithic ({exp.monolithic.method}, rtol "
+            f"{ref.info['error_control']['rtol']:g})")
+    print(head)
     print(f"{'channel':<24}{'peak':>12}{'max abs err':>14}{'err/peak':>11}{'rel L2':>11}"
           f"{'tolerance':>11}  result")
     for r in shown:
@@ -145,53 +104,17 @@ def run(args: argparse.Namespace) -> int:
         "monolithic": ref.info.get("error_control"),
         "wall_time_s": {"cosim": cos.info.get("wall_time_s"),
                         "monolithic": ref.info.get("wall_time_s")},
-        "channels": rows, "passed": not failed})]
+        "channels": rows, "passed": cmp.passed})]
     if not args.no_plots:
         plot_names = [r["channel"] for r in rows if r["tolerance"] is not None] or \
-            [k for k in names if k.startswith("vehicle.") or k == "bridge.w_mid"][:6]
-        files.append(plot_overlay(cos, ref, plot_names, out / "compare.png", tol))
+            [r["channel"] for r in rows
+             if r["channel"].startswith("vehicle.") or r["channel"] == "bridge.w_mid"][:6]
+        files.append(plot_overlay(cos, ref, plot_names, out / "compare.png", tol, head))
     print("wrote " + ", ".join(str(f) for f in files))
-    if failed:
-        worst = max(failed, key=lambda k: err[k]["rel_peak"] / tol[k])
-        print(f"vbfmu: error: {len(failed)} channel(s) exceed compare.tolerance, worst "
-              f"{worst}: {err[worst]['rel_peak']:.3g} of its peak > {tol[worst]:g}",
-              file=sys.stderr)
+    worst = cmp.worst()
+    if worst is not None:
+        w = cmp.row(worst)
+        print(f"vbfmu: error: {len(cmp.failed)} channel(s) exceed compare.tolerance, worst "
+              f"{worst}: {w['rel_peak']:.3g} of its peak > {tol[worst]:g}", file=sys.stderr)
         return 1
     return 0
-
-
-def plot_overlay(cos, ref, names, path, tol=None) -> Path:
-    """Co-simulation over monolithic per channel (left) and the error / peak (right)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    tol = tol or {}
-    n = max(1, len(names))
-    fig, axes = plt.subplots(n, 2, figsize=(11, 2.4 * n), squeeze=False,
-                             gridspec_kw={"width_ratios": [3, 2]})
-    for ax, k in zip(axes, names, strict=False):
-        r = np.interp(cos.time, ref.time, ref[k])
-        ax[0].plot(ref.time, ref[k], "k-", lw=1.6, label="monolithic")
-        ax[0].plot(cos.time, cos[k], "C1--", lw=1.0, label="co-simulation")
-        ax[0].set_ylabel(k)
-        peak = float(np.max(np.abs(ref[k]))) or 1.0
-        e = np.abs(cos[k] - r) / peak
-        pos = e[e > 0]
-        floor = max(1e-16, float(np.percentile(pos, 2)) / 10) if pos.size else 1e-16
-        ax[1].semilogy(cos.time, np.maximum(e, floor), "C3-", lw=0.8)
-        ax[1].set_ylim(bottom=floor)
-        if k in tol:
-            ax[1].axhline(tol[k], color="k", ls=":", lw=1, label="tolerance")
-            ax[1].set_ylim(top=max(ax[1].get_ylim()[1], 3 * tol[k]))
-            ax[1].legend(loc="lower right", fontsize=8)
-        ax[1].set_ylabel("|error| / peak")
-    axes[0][0].legend(loc="upper right", fontsize=8)
-    axes[-1][0].set_xlabel("time [s]")
-    axes[-1][1].set_xlabel("time [s]")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

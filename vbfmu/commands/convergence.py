@@ -49,24 +49,16 @@ def register(subparsers) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the log-log plot")
 
 
-def measured_order(h, err) -> float:
-    """Least-squares slope of log(err) against log(h) (NaN with fewer than 2 finite points)."""
-    h, err = np.asarray(h, float), np.asarray(err, float)
-    ok = np.isfinite(err) & (err > 0)
-    if np.count_nonzero(ok) < 2:
-        return float("nan")
-    return float(np.polyfit(np.log(h[ok]), np.log(err[ok]), 1)[0])
-
-
 def run(args: argparse.Namespace) -> int:
+    from ..analysis.compare import resolve_tolerances
+    from ..analysis.convergence import convergence_study
     from ..config import load_experiment
-    from ..cosim import run_cosim
     from ..cosim.overrides import with_overrides
-    from ..errors import ConfigError, UnstableStepError, VbfmuError
+    from ..errors import ConfigError, VbfmuError
     from ..monolithic import solve_monolithic
+    from ..plots.convergence import plot_convergence
     from ..results import write_json
     from ..scenario import build_scenario
-    from .compare import resolve_tolerances
 
     exp = load_experiment(args.experiment)
     if args.t_end is not None:
@@ -89,34 +81,11 @@ def run(args: argparse.Namespace) -> int:
     else:
         chosen = [k for k in names if k.startswith("vehicle.") and not k.endswith("_dot")]
         chosen += ["bridge.w_mid"] if "bridge.w_mid" in names else []
-    rows, table = [], {}
     print(f"{sc.name}: error = max |cosim - monolithic| / peak over {', '.join(chosen)}; "
           f"reference rtol {args.rtol:g}")
-    for alg in algorithms:
-        for p in args.orders:
-            errs = []
-            for h in steps:
-                e_exp = with_overrides(exp, {"master.algorithm": alg, "master.step": h,
-                                             "master.extrapolation": p})
-                try:
-                    res = run_cosim(build_scenario(e_exp), progress=False,
-                                    fmu_dir=args.fmu_dir)
-                    if not res.success:
-                        raise VbfmuError(f"{alg}, order {p}, h = {h:g} s: {res.message}")
-                    cmp = res.compare(ref, chosen)
-                    per = {k: cmp[k]["rel_peak"] for k in chosen}
-                    wall = res.info.get("wall_time_s")
-                except UnstableStepError:
-                    per, wall = {k: float("nan") for k in chosen}, None
-                err = max(per.values())
-                errs.append(err)
-                rows.append({"algorithm": alg, "extrapolation": p, "step": h, "error": err,
-                             "wall_time_s": wall, **per})
-            order = measured_order(steps, errs)
-            per_ch = {k: measured_order(steps, [r[k] for r in rows[-len(steps):]])
-                      for k in chosen}
-            table[(alg, p)] = (errs, order, per_ch)
-    head = "".join(f"{f'h={h:g}':>12}" for h in steps)
+    study = convergence_study(exp, steps, algorithms, args.orders, ref, chosen, args.fmu_dir)
+    table = study.table()
+    head = "".join(f"{f'h={h:g}':>12}" for h in study.steps)
     print(f"{'algorithm':<14}{'order':>6}{head}{'measured':>10}{'expected':>10}")
     for (alg, p), (errs, order, _) in table.items():
         cells = "".join(f"{e:>12.3e}" if np.isfinite(e) else f"{'unstable':>12}"
@@ -126,47 +95,14 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "convergence.csv"
     with csv_path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w = csv.DictWriter(fh, fieldnames=list(study.rows[0]))
         w.writeheader()
-        w.writerows(rows)
-    summary = {"experiment": sc.name, "steps": steps, "channels": chosen,
+        w.writerows(study.rows)
+    summary = {"experiment": sc.name, "steps": study.steps, "channels": chosen,
                "reference": {"rtol": args.rtol, "atol": args.atol},
-               "results": [{"algorithm": a, "extrapolation": p, "errors": e,
-                            "measured_order": o, "expected_order": p + 1,
-                            "per_channel_order": pc}
-                           for (a, p), (e, o, pc) in table.items()]}
+               "results": study.summary()}
     files = [csv_path, write_json(out / "convergence.json", summary)]
     if not args.no_plots:
-        files.append(plot_convergence(steps, table, out / "convergence.png", sc.name))
+        files.append(plot_convergence(study.steps, table, out / "convergence.png", sc.name))
     print("wrote " + ", ".join(str(f) for f in files))
     return 0
-
-
-def plot_convergence(steps, table, path, title="") -> Path:
-    """Log-log error against h per algorithm and order, with reference slopes."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    h = np.asarray(steps, float)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    styles = {"gauss-seidel": "o-", "jacobi": "s--", "iterative": "^-."}
-    for i, ((alg, p), (errs, order, _)) in enumerate(table.items()):
-        e = np.asarray(errs, float)
-        ax.loglog(h, e, styles.get(alg, "o-"), color=f"C{p}", alpha=1.0 - 0.2 * (i % 3),
-                  label=f"{alg}, order {p} (slope {order:.2f})")
-        ok = np.isfinite(e)
-        if ok.any():
-            j = int(np.flatnonzero(ok)[-1])
-            ax.loglog(h, e[j] * (h / h[j]) ** (p + 1), ":", color=f"C{p}", lw=0.8)
-    ax.set_xlabel("communication step h [s]")
-    ax.set_ylabel("max |error| / peak")
-    ax.set_title(f"{title}: convergence (dotted: slope p + 1)")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path

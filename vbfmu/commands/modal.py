@@ -37,9 +37,9 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..analysis.report import run_study, text_report, write_outputs
     from ..config import load_experiment
     from ..errors import ConfigError
-    from ..halfcar.report import run_study, text_report, write_outputs
 
     exp = load_experiment(args.experiment)
     study = run_study(exp, method=args.method)

@@ -11,8 +11,9 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from .bridge import (
-    BridgeConfig,
+from .bridge import BridgeConfig
+from .common import Finite, NonNegative, Positive, Strict
+from .roads import (
     CsvRoadConfig,
     FlatRoadConfig,
     ISO8608RoadConfig,
@@ -20,7 +21,6 @@ from .bridge import (
     SineRoadConfig,
     StepRoadConfig,
 )
-from .common import Finite, NonNegative, Positive, Strict
 from .vehicles import VehicleConfig
 
 RoadConfig = Annotated[

@@ -9,14 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+from ._pyplot import pyplot
 
 
 def _bridge_q(result, scenario) -> np.ndarray:
@@ -34,7 +27,7 @@ def snapshot_times(result, k: int = 6) -> np.ndarray:
 def plot_deflection_snapshots(result, scenario, path, k: int = 6, nx: int = 401) -> Path:
     """Bridge deflection w(x, t) at t = k dt, k = 0..6, across the run (seed Figs. 5, 8);
     the contacts on the span are marked."""
-    plt = _plt()
+    plt = pyplot()
     L = scenario.bridge.params.L
     x = np.linspace(0.0, L, nx)
     phi = scenario.bridge.basis.phi(x)
@@ -64,7 +57,7 @@ def plot_deflection_snapshots(result, scenario, path, k: int = 6, nx: int = 401)
 def plot_vehicle_response(result, scenario, path) -> Path:
     """Displacements and velocities of every vehicle DOF vs time (seed Figs. 6, 7: front
     and rear of the car); the impulse time is marked."""
-    plt = _plt()
+    plt = pyplot()
     dofs = scenario.vehicle.dofs
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     labels = _dof_labels(scenario)
@@ -89,7 +82,7 @@ def plot_vehicle_response(result, scenario, path) -> Path:
 
 def plot_contacts(result, scenario, path) -> Path:
     """Mid-span deflection, ground displacement under each contact and contact forces."""
-    plt = _plt()
+    plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     if scenario.bridge is not None:
         axes[0].plot(result.time, 1e3 * result["bridge.w_mid"], "k", label="w(L/2)")
@@ -113,7 +106,7 @@ def animate_crossing(result, scenario, path, frames: int = 60, nx: int = 201,
                      fps: int = 12) -> Path:
     """GIF of the crossing: deck deflection (exaggerated, in mm) and the contacts moving
     along it, ``frames`` frames evenly over the run."""
-    plt = _plt()
+    plt = pyplot()
     L = scenario.bridge.params.L
     x = np.linspace(0.0, L, nx)
     phi = scenario.bridge.basis.phi(x)

@@ -10,15 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
+from ._pyplot import pyplot
 
 _LABELS = {
     "DAF_w_mid": "mid-span deflection",
@@ -35,7 +27,7 @@ def plot_daf_vs_speed(sweep, path) -> Path:
     sweep : vbfmu.analysis.sweep.SweepResult
     path : str or Path
     """
-    plt = _plt()
+    plt = pyplot()
     v = sweep.column("speed_m_s")
     alpha = sweep.column("alpha")
     cols = sweep.columns

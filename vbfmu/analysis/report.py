@@ -171,7 +171,7 @@ def write_outputs(study: ModalStudy, out_dir, plots: bool = True) -> list[Path]:
         np.savetxt(fh, data, delimiter=",", header=",".join(head), comments="", fmt="%.12e")
     paths = [write_json(d / "summary.json", summary(study)), csv]
     if plots:
-        from .plots import write_plots
+        from ..plots.frf import write_plots
 
         paths += write_plots(study, d)
     return paths

@@ -11,17 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
+from ._pyplot import pyplot
+
 LABELS = {"x1": "front wheel x1", "x2": "rear wheel x2", "xb": "body heave xb",
           "theta_b": "body pitch theta_b", "xe": "engine xe"}
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _unit(dof: str) -> str:
@@ -53,7 +48,7 @@ def _speed_axis(ax, Lr: float):
 def _frf_figure(study, dofs, axes, panel, title):
     """One panel per DOF over omega: ``panel(ax, dof)`` draws it, the rest is shared
     (resonances, grid, speed axis on top, labels)."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, axs = plt.subplots(len(dofs), 1, sharex=True, figsize=(7.5, 1.9 + 1.9 * len(dofs)),
                             squeeze=False, layout="constrained")
     for k, (ax, dof) in enumerate(zip(axs[:, 0], dofs, strict=True)):
@@ -103,7 +98,7 @@ def phase_figure(study, dofs, axes: str = "linear"):
 def write_plots(study, out_dir) -> list[Path]:
     """Write the PNGs: the first response DOF alone (the engine, seed Figures 2 and 3) and
     all DOFs together. Returns the paths."""
-    plt = _pyplot()
+    plt = pyplot()
     d = Path(out_dir)
     order = study.response_order
     first = order[0]
