@@ -30,8 +30,13 @@ sys.path.insert(0, str(REPO / "tests"))
 
 from fmu_helpers import Slave, seed_scenario  # noqa: E402
 
-from vbfmu.fmu import bridge_start_values, ensure_fmus, vehicle_start_values  # noqa: E402
-from vbfmu.fmu import structure as st  # noqa: E402
+from vbfmu.fmu import (  # noqa: E402
+    bridge_spec,
+    bridge_start_values,
+    ensure_fmus,
+    vehicle_spec,
+    vehicle_start_values,
+)
 
 H = 1e-3
 
@@ -63,8 +68,6 @@ def through_fmpy(s, vin, vals, vout, n) -> tuple[float, float]:
 
 
 def bench_vehicle(sc, path, n):
-    from models.vbfmu_vehicle_rigid_2dof import VbfmuVehicleRigid2Dof
-
     sv = vehicle_start_values(sc)
     ins = [f"{p}_{j}" for p in ("w", "wd", "der_w", "der_wd") for j in (1, 2)]
     outs = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in (1, 2)]
@@ -72,13 +75,12 @@ def bench_vehicle(sc, path, n):
     vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
     vals = [1e-4] * len(ins)
     fmu, exch = through_fmpy(s, vin, vals, vout, n)
-    structure, _ = st.vehicle_structure(sc)
-    d = VbfmuVehicleRigid2Dof(instance_name="bench", structure=structure)
+    d = vehicle_spec(sc).model()  # the FMU's model, in process
     for name, v in sv.items():
-        d._p[name] = float(v) if not isinstance(v, bool) else v
-    d.exit_initialization_mode()
+        d.set_parameter(name, v)
+    d.exit_initialization()
     direct = per_call(lambda k: d.do_step(k * H, H), n)
-    Phi, G = d.propagator(H)
+    Phi, G = d._stepper.propagator(H)
     z, p = d._z.copy(), np.full(G.shape[1], 1e-4)
 
     def bare(k):
@@ -89,8 +91,6 @@ def bench_vehicle(sc, path, n):
 
 
 def bench_bridge(sc, path, n):
-    from models.vbfmu_bridge import VbfmuBridge
-
     bv = bridge_start_values(sc)
     nc = sc.vehicle.nc
     ins = [f"{p}_{j}" for p in ("x", "v", "F", "der_F") for j in range(1, nc + 1)]
@@ -100,28 +100,21 @@ def bench_bridge(sc, path, n):
     s.set(dict(zip(ins, vals, strict=True)))
     vin, vout = [s.vr[x] for x in ins], [s.vr[x] for x in outs]
     fmu, exch = through_fmpy(s, vin, vals, vout, n)
-    structure, _ = st.bridge_structure(sc)
-    d = VbfmuBridge(instance_name="bench", structure=structure)
+    d = bridge_spec(sc).model()  # the FMU's model, in process
     for name, v in bv.items():
-        d._p[name] = v
-    d.exit_initialization_mode()
+        d.set_parameter(name, v)
+    d.exit_initialization()
     for name, v in zip(ins, vals, strict=True):
-        d._in[d._in_names.index(name)] = v
+        d.set_input(d.in_index[name], v)
     direct = per_call(lambda k: d.do_step(k * H, H), n)
-    # bare numpy: the same substep (modal force at 3 points, exact modal update)
-    Phi, W = d.propagator(H)
-    V, basis = d._V, d._basis
-    x = np.array(vals[:nc])
-    F = np.array(vals[2 * nc:3 * nc])
-    tau = np.array([0.0, 0.5 * H, H])[:, None]
+    # bare numpy: the stepper's modal update alone (modal force at 3 points)
+    st = d._stepper
+    u = d.u.copy()
     eta = np.zeros((d.n, 2))
 
     def bare(k):
         nonlocal eta
-        xs = x + 18.0 * tau
-        PV = (basis.phi(xs.ravel()) @ V).reshape(3, nc, -1)
-        Q = -np.einsum("kcn,kc->kn", PV, np.broadcast_to(F, (3, nc)))
-        eta = np.einsum("nij,nj->ni", Phi, eta) + np.einsum("kns,kn->ns", W, Q)
+        eta = st.step(eta, u, H)
 
     return fmu, exch, direct, per_call(bare, n)
 

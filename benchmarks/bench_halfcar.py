@@ -15,7 +15,7 @@ from _timing import best_of
 
 from vbfmu.analysis.frf import road_forcing, sine_road_response
 from vbfmu.analysis.modal import modal_analysis
-from vbfmu.physics.halfcar import HalfCarParams, halfcar_vehicle
+from vbfmu.vehicles import build_vehicle
 
 Y0, LR = 0.08, 10.0
 
@@ -36,7 +36,9 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="repeats of the batched timings")
     args = ap.parse_args(argv)
 
-    car = halfcar_vehicle(HalfCarParams.seed())
+    from models.halfcar_5dof import SEED
+
+    car = build_vehicle("halfcar_5dof", **SEED)
     omega = np.linspace(0.01, 150.0, args.n)
     M, C, K = car.rigid_ground_matrices()
     sine_road_response(car, Y0, LR, omega=omega[:10], method="modal")  # warm-up

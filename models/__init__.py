@@ -1,6 +1,12 @@
-"""pythonfmu model classes of vbfmu: thin adapters over :mod:`vbfmu.physics`.
+"""vbfmu's model definitions: one module per vehicle type.
 
-Each ``vbfmu_*.py`` module that defines a concrete model class is an FMU script; the
-build step (:mod:`vbfmu.fmu`) bundles it with the helper modules and ``vbfmu.physics``
-under a package name unique to the build.
+Each module builds one :class:`vbfmu.vehicles.VehicleType` (its parameters, matrices,
+DOFs, body DOF, sketch) and registers it; everything else - the experiment schema, the
+``LinearVehicle`` of the solvers, the FMU variables and generated FMU code, the comfort
+analysis - is derived from that entry. Importing this package registers them all.
 """
+
+from . import halfcar_5dof, linear, moving_force, quarter_car, rigid_2dof, sprung_mass
+
+__all__ = ["halfcar_5dof", "linear", "moving_force", "quarter_car", "rigid_2dof",
+           "sprung_mass"]

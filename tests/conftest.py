@@ -16,10 +16,10 @@ def seed_vehicle_fmu(fmu_dir):
     """The seed experiment's scenario and its vehicle FMU: ``(scenario, Path)``."""
     from fmu_helpers import seed_scenario
 
-    from vbfmu.fmu import ensure_vehicle_fmu
+    from vbfmu.fmu import ensure_fmu, vehicle_spec
 
     sc = seed_scenario()
-    return sc, ensure_vehicle_fmu(sc, fmu_dir)
+    return sc, ensure_fmu(vehicle_spec(sc), fmu_dir)
 
 
 @pytest.fixture(scope="session")

@@ -21,9 +21,9 @@ from vbfmu.analysis.comfort import (
     write_comfort_outputs,
 )
 from vbfmu.physics.road import SineRoad
-from vbfmu.physics.vehicles_extra import sprung_mass
 from vbfmu.results import SimulationResult
 from vbfmu.scenario import Scenario
+from vbfmu.vehicles import build_vehicle
 
 # ISO 2631-1 Table 3, Wk x 1000, nominal band centres 0.5 ... 80 Hz
 TABLE3_WK = [418, 459, 477, 482, 484, 494, 531, 631, 804, 967, 1039, 1054, 1036, 988, 902,
@@ -86,7 +86,7 @@ class _Exp:
 
 def _sprung_mass_on_sine(t, m=400.0, k=1.6e5, c=2.0e3, v=20.0, y0=0.01, Lr=2.0):
     """Closed-form steady state of a sprung mass on r = y0 sin(x / Lr) at speed v."""
-    veh = sprung_mass(m, k, c)
+    veh = build_vehicle("sprung_mass", m=m, k=k, c=c)
     w = v / Lr
     H = (k + 1j * c * w) / (k - m * w**2 + 1j * c * w)  # z / r
     z = np.imag(H * y0 * np.exp(1j * w * t))

@@ -5,9 +5,9 @@ import json
 
 import pytest
 
-from vbfmu.cli import main
 from vbfmu.analysis.compare import resolve_tolerances
 from vbfmu.analysis.convergence import measured_order
+from vbfmu.cli import main
 from vbfmu.errors import ConfigError
 
 SEED = "experiments/seed_bridge.yaml"

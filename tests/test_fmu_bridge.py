@@ -25,13 +25,13 @@ def ss_bridge(fmu_dir):
     """Simply supported bridge, 5 sine modes (the exact modes), one moving contact."""
     from fmu_helpers import seed_scenario
 
-    from vbfmu.fmu import bridge_start_values, ensure_bridge_fmu
+    from vbfmu.fmu import bridge_spec, bridge_start_values, ensure_fmu
 
     sc = seed_scenario(
         vehicle={"type": "moving_force", "forces": [F0], "offsets": [0.0], "speed": V},
         bridge={"L": L, "rho": RHO, "EI": EI, "n_modes": 5, "support": "simply-supported",
                 "basis": "sine"})
-    return ensure_bridge_fmu(sc, fmu_dir), bridge_start_values(sc)
+    return ensure_fmu(bridge_spec(sc), fmu_dir), bridge_start_values(sc)
 
 
 def test_validates_and_outputs_do_not_depend_on_inputs(seed_fmus):
@@ -146,7 +146,7 @@ def test_clamped_eigen_basis_matches_textbook_modes(fmu_dir):
     from fmu_helpers import seed_scenario
     from scipy.integrate import solve_ivp
 
-    from vbfmu.fmu import bridge_start_values, ensure_bridge_fmu
+    from vbfmu.fmu import bridge_spec, bridge_start_values, ensure_fmu
     from vbfmu.physics.basis import make_basis
 
     n = 4
@@ -154,7 +154,7 @@ def test_clamped_eigen_basis_matches_textbook_modes(fmu_dir):
         vehicle={"type": "moving_force", "forces": [F0], "offsets": [0.0], "speed": V},
         bridge={"L": L, "rho": RHO, "EI": EI, "n_modes": n, "support": "clamped-clamped",
                 "basis": "eigen"})
-    path = ensure_bridge_fmu(sc, fmu_dir)
+    path = ensure_fmu(bridge_spec(sc), fmu_dir)
     assert path.name == "bridge_clamped-clamped_eigen_n4_nc1.fmu"
     T = 15.0
     t = np.linspace(0.0, T, 3)
@@ -184,7 +184,7 @@ def test_moving_forces_match_the_monolithic_solver(fmu_dir):
     against vbfmu's monolithic solver on the same moving-force experiment."""
     from fmu_helpers import seed_scenario
 
-    from vbfmu.fmu import bridge_start_values, ensure_bridge_fmu
+    from vbfmu.fmu import bridge_spec, bridge_start_values, ensure_fmu
     from vbfmu.monolithic.solver import solve_monolithic
 
     T, a = 8.0, 4.5
@@ -192,7 +192,7 @@ def test_moving_forces_match_the_monolithic_solver(fmu_dir):
                                 "offsets": [0.0, a], "speed": V},
                        time={"t_end": T, "output_dt": 0.05})
     mono = solve_monolithic(sc)
-    path = ensure_bridge_fmu(sc, fmu_dir)
+    path = ensure_fmu(bridge_spec(sc), fmu_dir)
     t = np.linspace(0.0, T, 3)
     res = simulate_fmu(str(path), start_time=0.0, stop_time=T, step_size=1e-3,
                        output_interval=0.05, start_values=bridge_start_values(sc),

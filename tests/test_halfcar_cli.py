@@ -6,8 +6,9 @@ import json
 import numpy as np
 import pytest
 
+from models.halfcar_5dof import SEED as SEED_PARAMS
 from vbfmu.cli import main
-from vbfmu.physics.halfcar import HalfCarParams, halfcar_matrices
+from vbfmu.vehicles import build_vehicle
 
 SEED = "experiments/halfcar_seed.yaml"
 GRID = "  speed: {start: 1.0, stop: 1200.0, num: 4000, scale: log}"
@@ -34,7 +35,7 @@ def test_modal_writes_summary_csv_plots_and_report(tmp_path, capsys):
         assert key in s["undamped"]
     for key in ("eigenvalues_re", "eigenvalues_im", "natural_frequency_rad_s", "damping_ratio"):
         assert len(s["damped"][key]) == 10
-    M, C, K = halfcar_matrices(HalfCarParams.seed())
+    M, C, K = build_vehicle("halfcar_5dof", **SEED_PARAMS).rigid_ground_matrices()
     np.testing.assert_array_equal(np.array(s["K"]), K)
     np.testing.assert_array_equal(np.array(s["C"]), C)
     np.testing.assert_array_equal(np.array(s["M"]), M)

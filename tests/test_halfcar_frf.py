@@ -5,26 +5,22 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from models.halfcar_5dof import SEED
 from vbfmu.analysis.frf import frequency_response, road_forcing, sine_road_response
 from vbfmu.analysis.modal import damped_modes
-from vbfmu.physics.halfcar import (
-    HalfCarParams,
-    halfcar_matrices,
-    halfcar_vehicle,
-    road_input_matrices,
-)
 from vbfmu.physics.vehicle import Contact, LinearVehicle
+from vbfmu.vehicles import build_vehicle
 
-P = HalfCarParams.seed()
-CAR = halfcar_vehicle(P)
-M, C, K = halfcar_matrices(P)
+P = SEED
+CAR = build_vehicle("halfcar_5dof", **P)
+M, C, K = CAR.rigid_ground_matrices()
 Y0, LR = 0.08, 10.0
 
 
 def _seed_road(t, w):
     """The seed's eqs. (37)-(42): y1 = y0 sin(wt), y2 = y0 sin(w(t - t0)), t0 = (l1+l2)/v."""
     v = w * LR
-    t0 = (P.l1 + P.l2) / v
+    t0 = (P["l1"] + P["l2"]) / v
     y = Y0 * np.array([np.sin(w * t), np.sin(w * (t - t0))])
     yd = Y0 * w * np.array([np.cos(w * t), np.cos(w * (t - t0))])
     return y, yd
@@ -34,7 +30,8 @@ def _seed_road(t, w):
 def test_frf_matches_time_domain_steady_state(w):
     """Integrate M x'' + C x' + K x = Ky y + Cy y' from rest until the slowest transient has
     decayed by e^-12 (6e-6), then fit a sin(wt) + b cos(wt) over the last four periods."""
-    Ky, Cy = road_input_matrices(P)
+    S = CAR.contact_selector()
+    Ky, Cy = S.T * CAR.k_tire, S.T * CAR.c_tire  # the tires carry the road in
     Minv = np.linalg.inv(M)
     A = np.block([[np.zeros((5, 5)), np.eye(5)], [-Minv @ K, -Minv @ C]])
     B = np.vstack([np.zeros((5, 5)), Minv])
@@ -64,11 +61,11 @@ def test_frf_matches_time_domain_steady_state(w):
 def test_seed_real_block_formulation_on_a_grid():
     """The seed's 10x10 real system for (Ys, Yc), solved frequency by frequency, gives the
     same amplitude sqrt(Ys^2 + Yc^2) and phase atan2(Yc, Ys) as the batched solve."""
-    k, c = P.k, P.c
+    k, c = P["k"], P["c"]
     omegas = np.geomspace(0.05, 150.0, 60)
     frf = sine_road_response(CAR, Y0, LR, omega=omegas)
     for i, w in enumerate(omegas):
-        wt0 = w * (P.l1 + P.l2) / (w * LR)
+        wt0 = w * (P["l1"] + P["l2"]) / (w * LR)
         qs = np.array([k * Y0, c * Y0 * w * np.sin(wt0) + k * Y0 * np.cos(wt0), 0, 0, 0])
         qc = np.array([c * Y0 * w, c * Y0 * w * np.cos(wt0) - k * Y0 * np.sin(wt0), 0, 0, 0])
         D = K - w**2 * M
@@ -81,11 +78,11 @@ def test_seed_real_block_formulation_on_a_grid():
 def test_static_limit_is_rigid_body_motion_along_the_road():
     """As omega -> 0 the springs are static and carry no deflection relative to a rigid car
     resting on the two road points: x1 = y1, x2 = y2, the body on the line through them."""
-    psi = (P.l1 + P.l2) / LR  # rear phase lag, independent of speed on a fixed road
+    psi = (P["l1"] + P["l2"]) / LR  # rear phase lag, independent of speed on a fixed road
     Y1, Y2 = Y0, Y0 * np.exp(-1j * psi)
-    th = (Y1 - Y2) / (P.l1 + P.l2)
-    xb = (P.l1 * Y1 + P.l2 * Y2) / (P.l1 + P.l2)
-    expect = np.array([Y1, Y2, xb, th, xb + P.d * th])
+    th = (Y1 - Y2) / (P["l1"] + P["l2"])
+    xb = (P["l1"] * Y1 + P["l2"] * Y2) / (P["l1"] + P["l2"])
+    expect = np.array([Y1, Y2, xb, th, xb + P["d"] * th])
     for method in ("direct", "modal"):
         X = sine_road_response(CAR, Y0, LR, omega=[1e-7], method=method).X[0]
         np.testing.assert_allclose(X, expect, rtol=1e-6)
@@ -110,9 +107,9 @@ def test_quarter_car_closed_form():
 def test_contact_delay_and_grids():
     w = np.array([2.0, 5.0])
     F = road_forcing(CAR, w, speed=w * LR, y0=Y0)
-    t0 = (P.l1 + P.l2) / (w * LR)
-    np.testing.assert_allclose(F[:, 0], (P.k + 1j * w * P.c) * Y0)
-    np.testing.assert_allclose(F[:, 1], (P.k + 1j * w * P.c) * Y0 * np.exp(-1j * w * t0))
+    t0 = (P["l1"] + P["l2"]) / (w * LR)
+    np.testing.assert_allclose(F[:, 0], (P["k"] + 1j * w * P["c"]) * Y0)
+    np.testing.assert_allclose(F[:, 1], (P["k"] + 1j * w * P["c"]) * Y0 * np.exp(-1j * w * t0))
     assert np.all(F[:, 2:] == 0)
     a = sine_road_response(CAR, Y0, LR, speed=[20.0, 50.0])
     b = sine_road_response(CAR, Y0, LR, omega=[2.0, 5.0])

@@ -1,22 +1,28 @@
 """Half-car matrices: symbolic Lagrange derivation == hand assembly == the seed's numbers."""
 
-import dataclasses
-
 import numpy as np
 import pytest
 
-from vbfmu.halfcar.derivation import derive
-from vbfmu.physics.halfcar import (
-    DOFS,
-    HalfCarParams,
-    halfcar_matrices,
-    halfcar_vehicle,
-    internal_matrices,
-    road_input_matrices,
-)
+from models.halfcar_5dof import SEED
+from vbfmu.halfcar.derivation import DOFS, derive
 from vbfmu.physics.vehicle import G
+from vbfmu.vehicles import VEHICLES, build_vehicle
 
-SEED = HalfCarParams.seed()
+
+def halfcar(p):
+    return build_vehicle("halfcar_5dof", **p)
+
+
+def halfcar_matrices(p):
+    """M, C, K of the seed's eq. (30): the registered vehicle on rigid ground."""
+    return halfcar(p).rigid_ground_matrices()
+
+
+def road_input_matrices(p):
+    """f = Ky [y1, y2] + Cy [y1', y2']: the tires of the two contacts."""
+    v = halfcar(p)
+    S = v.contact_selector()
+    return S.T * v.k_tire, S.T * v.c_tire
 
 # The seed's printed numeric matrices (section 1.3), labels fixed as NOTES.md says: the
 # first block printed as "C" is the damping matrix [N s/m], "K" is in kN/m.
@@ -39,10 +45,9 @@ SEED_M = np.diag([75.0, 75.0, 1650.0, 2330.0, 200.0])
 
 def _random_params(rng):
     u = lambda lo, hi: float(rng.uniform(lo, hi))
-    return HalfCarParams(m=u(20, 120), Mb=u(500, 3000), Ib=u(300, 4000), me=u(50, 400),
-                         k=u(1e5, 4e5), c=u(0, 3e3), k1=u(1e4, 4e5), c1=u(0, 5e3),
-                         k2=u(1e4, 3e5), c2=u(0, 2e3), d=u(-2, 2), l1=u(0.5, 2),
-                         l2=u(0.5, 2))
+    return dict(m=u(20, 120), Mb=u(500, 3000), Ib=u(300, 4000), me=u(50, 400),
+                k=u(1e5, 4e5), c=u(0, 3e3), k1=u(1e4, 4e5), c1=u(0, 5e3),
+                k2=u(1e4, 3e5), c2=u(0, 2e3), d=u(-2, 2), l1=u(0.5, 2), l2=u(0.5, 2))
 
 
 def test_seed_matrices_match_the_printed_numbers():
@@ -61,6 +66,24 @@ def test_symbolic_derivation_equals_hand_assembly(draw):
     Ky, Cy = road_input_matrices(p)
     for name, hand in (("M", M), ("C", C), ("K", K), ("Ky", Ky), ("Cy", Cy)):
         np.testing.assert_allclose(num[name], hand, rtol=1e-13, atol=1e-9, err_msg=name)
+
+
+def test_registered_definition_equals_the_lagrange_derivation_symbolically():
+    """The one definition of the half car (models/halfcar_5dof.py, evaluated on symbols)
+    is the derivation from the energies, entry by entry, for every parameter value."""
+    import sympy as sp
+
+    d = derive()
+    syms, mats = VEHICLES["halfcar_5dof"].symbolic()
+    to_d = {syms[name]: s for name, s in d.params.items()}
+    S = sp.zeros(5, 2)
+    for j, t in enumerate(mats.tyres):
+        S[t.dof, j] = 1
+    K = mats.K + S * sp.diag(*[t.k for t in mats.tyres]) * S.T
+    C = mats.C + S * sp.diag(*[t.c for t in mats.tyres]) * S.T
+    Ky = S * sp.diag(*[t.k for t in mats.tyres])
+    for name, A, B in (("M", mats.M, d.M), ("C", C, d.C), ("K", K, d.K), ("Ky", Ky, d.Ky)):
+        assert sp.simplify(A.subs(to_d) - B) == sp.zeros(*B.shape), name
 
 
 def test_symbolic_matrices_are_symmetric_and_forcing_enters_at_the_wheels():
@@ -107,12 +130,12 @@ def test_matrices_are_symmetric_and_definite():
         np.linalg.cholesky(M)
         np.linalg.cholesky(K)  # tires make it positive definite
         # without tires the car floats: heave and pitch are free rigid-body motions
-        _, _, Ki = internal_matrices(p)
+        Ki = halfcar(p).K
         assert np.linalg.matrix_rank(Ki) == 3
 
 
 def test_vehicle_contract_and_rigid_ground_matrices():
-    v = halfcar_vehicle(SEED)
+    v = halfcar(SEED)
     assert v.name == "halfcar_5dof"
     assert v.dofs == DOFS == ("x1", "x2", "xb", "theta_b", "xe")
     (front, rear) = v.contacts
@@ -120,19 +143,22 @@ def test_vehicle_contract_and_rigid_ground_matrices():
                                                                        1.48e3)
     assert (rear.name, rear.offset, rear.dof, rear.k, rear.c) == ("rear", -1.4, 1, 2.5e5, 1.48e3)
     np.testing.assert_array_equal(v.gravity_load, -G * np.array([75, 75, 1650, 0, 200.0]))
-    for got, want in zip(v.rigid_ground_matrices(), halfcar_matrices(SEED), strict=True):
-        np.testing.assert_allclose(got, want, rtol=1e-15, atol=0)
+    # rigid ground adds the tires to the wheel diagonals: K[0, 0] = k + k1, C[0, 0] = c + c1
+    Mt, Ct, Kt = v.rigid_ground_matrices()
+    np.testing.assert_array_equal(Kt - v.K, np.diag([2.5e5, 2.5e5, 0, 0, 0]))
+    np.testing.assert_array_equal(Ct - v.C, np.diag([1.48e3, 1.48e3, 0, 0, 0]))
+    np.testing.assert_array_equal(Mt, v.M)
 
 
 def test_static_weights_follow_from_statics():
     """Tire loads from the stiffness model equal the lever rule of rigid-body statics."""
     p = SEED
-    W = halfcar_vehicle(p).static_weights()
+    W = halfcar(p).static_weights()
     # body + engine carried by the suspensions: N_f + N_r = (Mb + me) g and moments about
     # the body centre N_f l2 - N_r l1 = me g d; each tire adds its wheel's weight.
-    A = np.array([[1.0, 1.0], [p.l2, -p.l1]])
-    Nf, Nr = np.linalg.solve(A, [(p.Mb + p.me) * G, p.me * G * p.d])
-    np.testing.assert_allclose(W, [Nf + p.m * G, Nr + p.m * G], rtol=1e-12)
+    A = np.array([[1.0, 1.0], [p["l2"], -p["l1"]]])
+    Nf, Nr = np.linalg.solve(A, [(p["Mb"] + p["me"]) * G, p["me"] * G * p["d"]])
+    np.testing.assert_allclose(W, [Nf + p["m"] * G, Nr + p["m"] * G], rtol=1e-12)
 
 
 @pytest.mark.parametrize("name,value,words", [
@@ -142,7 +168,7 @@ def test_static_weights_follow_from_statics():
 ])
 def test_params_are_validated(name, value, words):
     with pytest.raises(ValueError, match=words):
-        dataclasses.replace(SEED, **{name: value})
+        halfcar({**SEED, name: value})
 
 
 def test_derive_prints_plain_text_and_latex():

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
+from models.halfcar_5dof import SEED
 from vbfmu.analysis.modal import (
     PROPORTIONAL_RTOL,
     damped_modes,
@@ -12,9 +13,9 @@ from vbfmu.analysis.modal import (
     state_matrix,
     undamped_modes,
 )
-from vbfmu.physics.halfcar import HalfCarParams, halfcar_matrices
+from vbfmu.vehicles import build_vehicle
 
-M, C, K = halfcar_matrices(HalfCarParams.seed())
+M, C, K = build_vehicle("halfcar_5dof", **SEED).rigid_ground_matrices()
 
 # The seed's undamped mode shapes (section 1.4), v1[0] printed 0.777 read as 0.767
 # (NOTES.md). Sign and order are arbitrary.

@@ -32,10 +32,11 @@ ISO = {"profile": "iso8608", "class": "C", "seed": 3, "length": 200.0, "n_max": 
 
 @pytest.fixture(scope="module")
 def iso_case(fmu_dir):
-    from vbfmu.fmu import ensure_road_fmu, ensure_vehicle_fmu
+    from vbfmu.fmu import ensure_fmu, road_spec, vehicle_spec
 
     sc = _scenario(QC, ISO, t_end=1.0, speed=20.0, output_dt=0.01)
-    return sc, {"vehicle": ensure_vehicle_fmu(sc, fmu_dir), "road": ensure_road_fmu(sc, fmu_dir)}
+    return sc, {"vehicle": ensure_fmu(vehicle_spec(sc), fmu_dir),
+                "road": ensure_fmu(road_spec(sc), fmu_dir)}
 
 
 def test_road_fmu_validates_and_declares_feedthrough(iso_case):

@@ -1,5 +1,6 @@
-"""sprung_mass, quarter_car and linear vehicles: matrices against hand-derived closed forms,
-natural frequencies against the 2-DOF closed form, and bad matrices as clear errors."""
+"""rigid_2dof, sprung_mass, quarter_car and linear vehicles: matrices against hand-derived
+closed forms, natural frequencies against the 2-DOF closed form, and bad matrices as clear
+errors."""
 
 import textwrap
 
@@ -9,15 +10,15 @@ from config_helpers import assert_config_error
 
 from vbfmu.config import load_experiment
 from vbfmu.errors import ConfigError
-from vbfmu.physics.vehicle import Contact, G
-from vbfmu.physics.vehicles_extra import linear, quarter_car, sprung_mass
+from vbfmu.physics.vehicle import G
+from vbfmu.vehicles import build_vehicle
 
 QC = dict(ms=250.0, mu=35.0, ks=16000.0, cs=1000.0, kt=160000.0, ct=50.0)
 
 
 def test_sprung_mass_closed_form():
     m, k, c = 1200.0, 3.0e5, 2.0e3
-    v = sprung_mass(m, k, c)
+    v = build_vehicle("sprung_mass", m=m, k=k, c=c)
     Mt, Ct, Kt = v.rigid_ground_matrices()
     assert v.dofs == ("z",) and v.nc == 1 and v.offsets[0] == 0.0
     assert np.array_equal(Mt, [[m]]) and np.array_equal(Ct, [[c]]) and np.array_equal(Kt, [[k]])
@@ -28,7 +29,7 @@ def test_sprung_mass_closed_form():
 
 def test_quarter_car_closed_form_matrices():
     ms, mu, ks, cs, kt, ct = (QC[k] for k in ("ms", "mu", "ks", "cs", "kt", "ct"))
-    v = quarter_car(**QC)
+    v = build_vehicle("quarter_car", **QC)
     assert v.dofs == ("zu", "zs")
     Mt, Ct, Kt = v.rigid_ground_matrices()
     # hand-derived: T = (mu zu'^2 + ms zs'^2)/2,
@@ -45,7 +46,7 @@ def test_quarter_car_natural_frequencies():
     # det(K - w^2 M) = 0:  mu ms w^4 - (ms (ks + kt) + mu ks) w^2 + ks kt = 0
     a, b, c = mu * ms, -(ms * (ks + kt) + mu * ks), ks * kt
     w2 = np.sort(np.roots([a, b, c]).real)
-    Mt, _, Kt = quarter_car(**QC).rigid_ground_matrices()
+    Mt, _, Kt = build_vehicle("quarter_car", **QC).rigid_ground_matrices()
     ev = np.sort(np.linalg.eigvals(np.linalg.solve(Mt, Kt)).real)
     assert np.allclose(ev, w2, rtol=1e-12)
     # limits: body on the series spring, wheel on both springs (mu << ms)
@@ -56,32 +57,41 @@ def test_quarter_car_natural_frequencies():
     assert f[1] == pytest.approx(f_hop, rel=0.02)
 
 
-def test_linear_vehicle_equals_the_closed_form_it_is_given():
-    # a rigid bar (mass m, inertia I, DOFs = heave and pitch) on two tires at -l1 and +l2:
-    # on rigid ground K = [[k1 + k2, k2 l2 - k1 l1], [k2 l2 - k1 l1, k1 l1^2 + k2 l2^2]]
-    # in DOFs (y_rear, y_front) instead: the contacts act directly on the DOFs.
-    m, I, a, k1, k2, c1, c2 = 2500.0, 320.0, 4.5, 5e5, 4e5, 3600.0, 3000.0
-    p, q = m / 4 + I / a**2, m / 4 - I / a**2
-    z = np.zeros((2, 2))
-    v = linear([[p, q], [q, p]], z, z,
-               [{"name": "rear", "dof": "y1", "offset": 0.0, "k": k1, "c": c1},
-                {"name": "front", "dof": 1, "offset": a, "k": k2, "c": c2}],
-               dofs=["y1", "y2"], gravity_load=[-m * G / 2, -m * G / 2])
+def test_rigid_2dof_mass_matrix_is_the_bar_kinetic_energy():
+    # the seed's car: a rigid bar of mass m and pitch inertia I, DOFs the vertical
+    # displacements y1, y2 above the contacts a apart: T = m yc'^2/2 + I theta'^2/2
+    m, I, a = 2500.0, 320.0, 4.5
+    v = build_vehicle("rigid_2dof", m=m, I=I, a=a, k1=5e5, k2=4e5, c1=3600.0, c2=3000.0)
     Mt, Ct, Kt = v.rigid_ground_matrices()
-    assert np.array_equal(Kt, np.diag([k1, k2])) and np.array_equal(Ct, np.diag([c1, c2]))
+    assert np.array_equal(Kt, np.diag([5e5, 4e5])) and np.array_equal(Ct, np.diag([3600, 3000]))
     assert np.allclose(v.offsets, [0.0, a])
-    # moments about the rear contact: front carries m g a/2 / a of the weight
     assert v.static_weights() == pytest.approx([m * G / 2, m * G / 2])
-    # heave and pitch frequencies of the bar: kinetic energy check of M
     yd = np.array([1.0, 1.0])  # pure heave at 1 m/s: T = m/2
-    assert 0.5 * yd @ Mt @ yd == pytest.approx(m / 2)
+    assert 0.5 * yd @ Mt @ yd == pytest.approx(m / 2, rel=1e-14)
     yd = np.array([-a / 2, a / 2])  # pure pitch at 1 rad/s: T = I/2
-    assert 0.5 * yd @ Mt @ yd == pytest.approx(I / 2)
+    assert 0.5 * yd @ Mt @ yd == pytest.approx(I / 2, rel=1e-12)
 
 
-def test_linear_vehicle_default_names_and_contact_objects():
-    v = linear(np.eye(2) * 10, np.zeros((2, 2)), [[2.0, -1.0], [-1.0, 1.0]],
-               [Contact("w", 0.5, 0, 100.0, 1.0), {"dof": 1, "k": 50.0}])
+def test_linear_vehicle_given_rigid_2dof_matrices_equals_rigid_2dof():
+    ref = build_vehicle("rigid_2dof", m=2500.0, I=320.0, a=4.5, k1=5e5, k2=4e5, c1=3600.0,
+                        c2=3000.0)
+    v = build_vehicle("linear", M=ref.M, C=ref.C, K=ref.K, dofs=["y1", "y2"],
+                      contacts=[{"name": "rear", "dof": "y1", "offset": 0.0, "k": 5e5,
+                                 "c": 3600.0},
+                                {"name": "front", "dof": 1, "offset": 4.5, "k": 4e5,
+                                 "c": 3000.0}],
+                      gravity_load=ref.gravity_load)
+    for x, y in zip(v.rigid_ground_matrices(), ref.rigid_ground_matrices(), strict=True):
+        assert np.array_equal(x, y)
+    assert np.array_equal(v.offsets, ref.offsets)
+    assert v.static_weights() == pytest.approx(ref.static_weights(), rel=1e-14)
+
+
+def test_linear_vehicle_default_names():
+    v = build_vehicle("linear", M=np.eye(2) * 10, C=np.zeros((2, 2)),
+                      K=[[2.0, -1.0], [-1.0, 1.0]],
+                      contacts=[{"name": "w", "offset": 0.5, "dof": 0, "k": 100.0, "c": 1.0},
+                                {"dof": 1, "k": 50.0}])
     assert v.dofs == ("q1", "q2")
     assert [c.name for c in v.contacts] == ["w", "c2"]
 
@@ -107,7 +117,7 @@ def test_linear_vehicle_rejects_bad_input(M, C, K, contacts, words):
     K = np.array([[1.0, -1.0], [-1.0, 1.0]]) if K is None else K
     contacts = [{"dof": 0, "k": 1e3}] if contacts is None else contacts
     with pytest.raises(ValueError) as ei:
-        linear(M, C, K, contacts)
+        build_vehicle("linear", M=M, C=C, K=K, contacts=contacts)
     assert words in str(ei.value)
 
 
@@ -138,7 +148,8 @@ def _write(tmp_path, text):
 def test_linear_quarter_car_from_yaml_equals_quarter_car(tmp_path):
     exp = load_experiment(_write(tmp_path, LINEAR))
     a = exp.vehicle.build().rigid_ground_matrices()
-    b = quarter_car(250.0, 35.0, 16000.0, 1000.0, 160000.0).rigid_ground_matrices()
+    b = build_vehicle("quarter_car", ms=250.0, mu=35.0, ks=16000.0, cs=1000.0,
+                      kt=160000.0).rigid_ground_matrices()
     for x, y in zip(a, b, strict=True):
         assert np.array_equal(x, y)
 
@@ -178,9 +189,6 @@ def test_cli_exits_2_on_a_bad_vehicle(tmp_path, capsys):
     from vbfmu import cli
 
     p = _write(tmp_path, LINEAR.replace("dof: zu,", "dof: 7,"))
-    commands = cli._parser()[1]
-    if "modal" not in commands:
-        pytest.skip("no CLI command that loads an experiment is available yet")
     assert cli.main(["modal", str(p), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "vehicle.contacts" in err and "out of range" in err

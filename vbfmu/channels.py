@@ -66,7 +66,7 @@ def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
     for i, d in enumerate(dofs):
         out[f"vehicle.{d}_dot"] = ud[:, i].copy()
 
-    x = model.x_ref0 + model.offsets[None, :] + model.v * t[:, None]  # (nt, nc)
+    x = model.positions(t)  # (nt, nc)
     if n:
         q = np.asarray(q, dtype=float).reshape(nt, n)
         qd = np.asarray(qd, dtype=float).reshape(nt, n)

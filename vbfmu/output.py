@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .physics.statics import static_coordinates, static_loads
+from .physics.statics import static_coordinates
 from .results import write_json
 
 
@@ -23,7 +23,7 @@ def static_midspan(scenario, t) -> np.ndarray:
     """
     br = scenario.bridge
     x = scenario.contact_positions(np.atleast_1d(np.asarray(t, dtype=float)))
-    q_st = static_coordinates(br, x, static_loads(scenario.vehicle, scenario.gravity))
+    q_st = static_coordinates(br, x, scenario.vehicle.static_loads(scenario.gravity))
     return q_st @ br.basis.phi(0.5 * br.params.L)
 
 
@@ -36,7 +36,7 @@ def dynamic_amplification(result, scenario) -> dict | None:
     """
     if scenario.bridge is None or result.time.size == 0 or "bridge.w_mid" not in result.channels:
         return None
-    if not np.any(static_loads(scenario.vehicle, scenario.gravity)):
+    if not np.any(scenario.vehicle.static_loads(scenario.gravity)):
         return None
     w_st = static_midspan(scenario, result.time)
     st = float(np.max(np.abs(w_st)))

@@ -80,8 +80,10 @@ class Scenario:
 
     def contact_positions(self, t) -> np.ndarray:
         """Contact positions [m] at time(s) ``t``: shape (nc,) or (len(t), nc)."""
-        t = np.asarray(t, dtype=float)
-        return self.x_ref0 + self.vehicle.offsets + self.speed * t[..., None]
+        from .physics.contact import ContactKinematics
+
+        kin = ContactKinematics(self.x_ref0, tuple(self.vehicle.offsets), self.speed)
+        return kin.positions(t)
 
     def contact_index(self, name: str) -> int:
         return [c.name for c in self.vehicle.contacts].index(name)

@@ -30,10 +30,6 @@ WK_PARAMETERS = {
     "K": 1.0,
 }
 
-#: the vehicle DOF whose acceleration is the "body acceleration", per vehicle type
-BODY_DOF = {"quarter_car": "zs", "sprung_mass": "z", "halfcar_5dof": "xb"}
-
-
 def wk_response(f, band_limiting: bool = True) -> np.ndarray:
     """Complex frequency response of the ISO 2631-1 Wk weighting at ``f`` [Hz].
 
@@ -171,11 +167,11 @@ def vehicle_accelerations(result, scenario) -> np.ndarray:
 
 
 def body_dof(scenario, dof: str | None = None) -> str:
-    """The DOF whose acceleration is reported: ``dof`` if given, else the vehicle type's
-    body DOF (:data:`BODY_DOF`), else the last DOF."""
+    """The DOF whose acceleration is reported: ``dof`` if given, else the vehicle's body
+    DOF (its registry entry's ``body_dof``; the last DOF when the entry names none)."""
     veh = scenario.vehicle
     if dof is None:
-        dof = BODY_DOF.get(veh.name, veh.dofs[-1] if veh.dofs else None)
+        dof = veh.body_dof
     if dof not in veh.dofs:
         raise ValueError(f"no vehicle DOF {dof!r}; allowed: {list(veh.dofs)}")
     return dof

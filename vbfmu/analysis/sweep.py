@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError
-from ..physics.statics import static_coordinates, static_loads
+from ..physics.statics import static_coordinates
 from ..results import atomic_write, write_json
 
 #: response key -> short description (schema: ``sweep.responses``)
@@ -234,7 +234,7 @@ def _check(exp) -> None:
                           "from its speed (sweep.window, sweep.free_vibration)", src,
                           "time.t_end")
     veh = exp.vehicle.build()
-    P = static_loads(veh, exp.options.gravity)
+    P = veh.static_loads(exp.options.gravity)
     if not np.any(P):
         raise ConfigError("the vehicle puts no constant load on the bridge, so there is no "
                           "static reference for a DAF: set options.gravity: true (or use "
@@ -307,7 +307,7 @@ def run_speed(exp, v: float) -> dict:
     sc = build_scenario(ev)
     veh, br = sc.vehicle, sc.bridge
     L = br.params.L
-    P = static_loads(veh, sc.gravity)
+    P = veh.static_loads(sc.gravity)
     f1 = float(exact_frequencies(exp.bridge, 1)[0])
     row: dict = {"speed_m_s": float(v), "alpha": float(v) / (2.0 * f1 * L)}
     st = static_reference(br, veh.offsets, P, sc.x_ref0 + v * sc.t_start,
@@ -354,8 +354,12 @@ def run_speed(exp, v: float) -> dict:
 
 
 def _run_speed_job(args):
-    exp, v = args
-    return run_speed(exp, v)
+    """One speed in a worker process: the experiment travels as plain data (its schema
+    classes are generated at run time and do not pickle) and is validated again there."""
+    from ..config.loader import validate_experiment
+
+    data, source, v = args
+    return run_speed(validate_experiment(data, source), v)
 
 
 # ---------------------------------------------------------------------------------------
@@ -456,7 +460,7 @@ def sweep_info(exp) -> dict:
                    "f_model_Hz": f_model[:10].tolist(), "f_exact_Hz": f_exact.tolist()},
         "vehicle": {"type": veh.name, "contacts": [c.name for c in veh.contacts],
                     "offsets_m": veh.offsets.tolist(),
-                    "static_loads_N": static_loads(veh, exp.options.gravity).tolist()},
+                    "static_loads_N": veh.static_loads(exp.options.gravity).tolist()},
         "options": {"gravity": exp.options.gravity,
                     "convective_terms": exp.options.convective_terms},
         "speed_parameter": "alpha = v / (2 f_1 L), f_1 exact for the support",
@@ -518,7 +522,9 @@ def sweep_experiment(exp, speeds=None, jobs: int = 1, progress=None) -> SweepRes
                 progress(rows[-1])
     else:
         with ProcessPoolExecutor(max_workers=min(int(jobs), v.size)) as pool:
-            for r in pool.map(_run_speed_job, [(exp, float(vi)) for vi in v]):
+            data = exp.model_dump(exclude={"source"})
+            jobs_ = [(data, exp.source, float(vi)) for vi in v]
+            for r in pool.map(_run_speed_job, jobs_):
                 rows.append(r)
                 if progress:
                     progress(r)

@@ -7,9 +7,10 @@ Sections that a command does not use are ignored by it, but still validated.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, create_model, model_validator
 
 from .bridge import BridgeConfig
 from .common import Finite, NonNegative, Positive, Strict
@@ -21,7 +22,7 @@ from .roads import (
     SineRoadConfig,
     StepRoadConfig,
 )
-from .vehicles import VehicleConfig
+from .vehicles import VehicleBase, vehicle_union
 
 RoadConfig = Annotated[
     SineRoadConfig | FlatRoadConfig | StepRoadConfig | RampRoadConfig | CsvRoadConfig
@@ -174,11 +175,16 @@ class CompareConfig(Strict):
 
 
 class Experiment(Strict):
-    """A whole experiment file."""
+    """A whole experiment file.
+
+    ``vehicle`` is one of the registered vehicle types' schema classes (a subclass of
+    :class:`~vbfmu.config.vehicles.VehicleBase`): validate with :func:`experiment_model`,
+    which plugs in the union of the types registered now.
+    """
 
     name: str | None = None
     description: str = ""
-    vehicle: VehicleConfig
+    vehicle: VehicleBase
     bridge: BridgeConfig | None = None
     road: RoadConfig | None = None
     options: OptionsConfig = OptionsConfig()
@@ -194,3 +200,14 @@ class Experiment(Strict):
 
     # filled in by the loader: where the experiment came from
     source: str | None = Field(None, exclude=True)
+
+
+@lru_cache(maxsize=8)
+def _experiment_model(union) -> type[Experiment]:
+    return create_model("Experiment", __base__=Experiment, __doc__=Experiment.__doc__,
+                        vehicle=(union, Field(description="the vehicle")))
+
+
+def experiment_model() -> type[Experiment]:
+    """The :class:`Experiment` schema with the vehicle types registered now."""
+    return _experiment_model(vehicle_union())

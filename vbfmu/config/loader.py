@@ -8,7 +8,7 @@ import yaml
 from pydantic import ValidationError
 
 from ..errors import ConfigError
-from .experiment import Experiment
+from .experiment import Experiment, experiment_model
 
 
 def _loc(loc) -> str:
@@ -20,15 +20,20 @@ def _loc(loc) -> str:
         else:
             # pydantic puts the discriminator tag of a union member in the location, right
             # after the union field ("vehicle", "road"); elsewhere a name like "step" is a key
-            if prev in ("vehicle", "road") and p in (
-                    "rigid_2dof", "moving_force", "halfcar_5dof", "sine", "flat",
-                               "sprung_mass", "quarter_car", "linear", "step", "ramp",
-                               "csv", "iso8608"):
+            if prev in ("vehicle", "road") and p in _tags():
                 prev = p
                 continue
             parts.append(("." if parts else "") + str(p))
         prev = p
     return "".join(parts)
+
+
+def _tags() -> set[str]:
+    """Discriminator tags of the unions (registered vehicle types, road profiles)."""
+    from ..physics.road import PROFILES
+    from ..vehicles import VEHICLES
+
+    return set(VEHICLES) | set(PROFILES) | {"csv"}
 
 
 def _message(err: dict) -> str:
@@ -53,6 +58,12 @@ def _message(err: dict) -> str:
     return f"{msg} (got {err.get('input')!r})" if kind.endswith("_type") else msg
 
 
+def describe_error(exc: ValidationError) -> tuple[str, str]:
+    """``(dotted key, message)`` of the first error of a pydantic ValidationError."""
+    err = exc.errors()[0]
+    return _loc(err["loc"]), _message(err)
+
+
 def validate_experiment(data, source: str = "<experiment>") -> Experiment:
     """Validate a mapping as an :class:`Experiment`; raise :class:`ConfigError` on the first
     problem, naming ``source`` and the dotted key."""
@@ -60,10 +71,11 @@ def validate_experiment(data, source: str = "<experiment>") -> Experiment:
         raise ConfigError("top level must be a mapping of sections", source)
     try:
         # base_dir: files an experiment names (a road profile CSV) are relative to it
-        exp = Experiment.model_validate(data, context={"base_dir": str(Path(source).parent)})
+        exp = experiment_model().model_validate(
+            data, context={"base_dir": str(Path(source).parent)})
     except ValidationError as exc:
-        err = exc.errors()[0]
-        raise ConfigError(_message(err), source, _loc(err["loc"]) or None) from None
+        where, msg = describe_error(exc)
+        raise ConfigError(msg, source, where or None) from None
     exp = exp.model_copy(update={"source": source})
     if exp.name is None:
         exp = exp.model_copy(update={"name": Path(source).stem})

@@ -62,31 +62,32 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
         bridge = stack.enter_context(FakeBridge(scenario)) if scenario.bridge is not None \
             else None
         bstart = {}
-    else:
-        from ..fmu import bridge_start_values, ensure_fmus, vehicle_start_values
+        if bridge is None:
+            ground = stack.enter_context(RoadGround(scenario.road, nc))
+        elif scenario.road is not None:
+            ground = stack.enter_context(RoadOnDeck(bridge, scenario.road, nc))
+        else:
+            ground = bridge
+        return vehicle, ground, vstart, bstart
+    from ..fmu import bridge_start_values, ensure_fmus, vehicle_start_values
 
-        paths = fmus if fmus is not None else ensure_fmus(scenario, out_dir=fmu_dir)
-        vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
-        vstart = vehicle_start_values(scenario)
-        bridge = None
-        bstart = {}
-        if scenario.bridge is not None:
-            bpath = paths.get("bridge")
-            if bpath is None:
-                from ..errors import FmuCallError
+    paths = fmus if fmus is not None else ensure_fmus(scenario, out_dir=fmu_dir)
+    vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
+    vstart = vehicle_start_values(scenario)
+    bstart = {}
+    if scenario.bridge is not None:
+        bpath = paths.get("bridge")
+        if bpath is None:
+            from ..errors import FmuCallError
 
-                raise FmuCallError("bridge", "load", "the scenario has a bridge but no "
-                                   "bridge FMU was given")
-            bridge = stack.enter_context(FmuSlave(bpath, "bridge"))
-            bstart = bridge_start_values(scenario)
-    if bridge is None and not fake and paths.get("road") is not None:  # a road FMU
+            raise FmuCallError("bridge", "load", "the scenario has a bridge but no "
+                               "bridge FMU was given")
+        ground = stack.enter_context(FmuSlave(bpath, "bridge"))
+        bstart = bridge_start_values(scenario)
+    elif paths.get("road") is not None:  # a road FMU
         ground = stack.enter_context(FmuSlave(paths["road"], "road"))
-    elif bridge is None:
-        ground = stack.enter_context(RoadGround(scenario.road, nc))
-    elif scenario.road is not None:
-        ground = stack.enter_context(RoadOnDeck(bridge, scenario.road, nc))
     else:
-        ground = bridge
+        ground = stack.enter_context(RoadGround(scenario.road, nc))
     return vehicle, ground, vstart, bstart
 
 

@@ -1,39 +1,96 @@
-"""Build the vbfmu FMUs (pythonfmu) and give their start values.
+"""Build the vbfmu FMUs and give their start values.
 
-Public API (used by the co-simulation master)::
+Public API::
 
-    ensure_fmus(scenario, out_dir="fmus", force=False) -> {"vehicle": Path, "bridge": Path | None}
-    vehicle_start_values(scenario) -> {variable name: value}
-    bridge_start_values(scenario) -> {variable name: value}
+    ensure_fmus(scenario, out_dir="fmus", force=False, backend="pythonfmu", step=None,
+                exact=True) -> {"vehicle": Path, "bridge" | "road": Path}
+    ensure_fmu(spec, out_dir, ...) -> Path
+    vehicle_start_values(scenario), bridge_start_values(scenario) -> {name: value}
 
-See docs/ARCHITECTURE.md ("FMU variable contract") for the variables and README "FMUs".
+Each FMU is described by an :class:`~vbfmu.fmu.specs.FmuSpec` (model kind, file name,
+structure); a backend (:data:`BACKENDS`) turns a spec into an FMU file. See
+docs/fmu-interface.md for the variables.
 """
 
-from .build import (
-    bridge_fmu_name,
-    build_fmu,
-    cache_key,
-    ensure_bridge_fmu,
-    ensure_fmus,
-    ensure_road_fmu,
-    ensure_vehicle_fmu,
-    fmu_key,
-    road_fmu_name,
-    vehicle_fmu_name,
-)
-from .structure import bridge_start_values, vehicle_start_values
+from __future__ import annotations
 
-__all__ = [
-    "bridge_fmu_name",
-    "bridge_start_values",
-    "build_fmu",
-    "cache_key",
-    "ensure_bridge_fmu",
-    "ensure_fmus",
-    "ensure_road_fmu",
-    "ensure_vehicle_fmu",
-    "fmu_key",
-    "road_fmu_name",
-    "vehicle_fmu_name",
-    "vehicle_start_values",
-]
+import os
+from pathlib import Path
+
+from ..errors import ConfigError
+from .build import build_pythonfmu, cache_key, fmu_key, fmu_keys
+from .specs import (
+    FmuSpec,
+    bridge_spec,
+    bridge_start_values,
+    road_spec,
+    scenario_specs,
+    vehicle_spec,
+    vehicle_start_values,
+)
+
+#: backend name -> builder ``(spec, dest, key, structural_key) -> Path``
+BACKENDS = {"pythonfmu": build_pythonfmu}
+
+__all__ = ["BACKENDS", "FmuSpec", "bridge_spec", "bridge_start_values", "cache_key",
+           "ensure_fmu", "ensure_fmus", "fmu_key", "road_spec", "scenario_specs",
+           "vehicle_spec", "vehicle_start_values"]
+
+
+def _builder(backend: str):
+    try:
+        return BACKENDS[backend]
+    except KeyError:
+        raise ConfigError(f"unknown FMU backend {backend!r}; allowed: "
+                          f"{', '.join(sorted(BACKENDS))}", None, "fmu.backend") from None
+
+
+def ensure_fmu(spec: FmuSpec, out_dir="fmus", force: bool = False,
+               backend: str = "pythonfmu", exact: bool = True) -> Path:
+    """The FMU of ``spec`` in ``out_dir``, built unless an up-to-date one is there.
+
+    Parameters
+    ----------
+    spec : FmuSpec
+    out_dir : path-like
+        Folder of the FMU files (created if needed).
+    force : bool
+        Rebuild even if an up-to-date FMU exists.
+    backend : str
+        A key of :data:`BACKENDS`.
+    exact : bool
+        An FMU counts as up to date only if its start values and DefaultExperiment are
+        the spec's too (what another tool sees). ``False``: the structure and code alone
+        decide (enough when the master sets every start value itself, as in studies).
+    """
+    build = _builder(backend)
+    path = Path(out_dir) / spec.file_name
+    key = cache_key(spec, backend=backend)
+    skey = cache_key(spec, backend=backend, exact=False)
+    if not force and path.is_file():
+        have = fmu_keys(path)
+        if have.get("key") == key or (not exact and have.get("structural_key") == skey):
+            return path
+    return build(spec, path, key=key, structural_key=skey)
+
+
+def ensure_fmus(scenario, out_dir="fmus", force: bool = False, backend: str = "pythonfmu",
+                step: float | None = None, exact: bool = True) -> dict[str, Path]:
+    """Every FMU a co-simulation of ``scenario`` needs, building only what is missing or
+    out of date (:func:`ensure_fmu`).
+
+    Returns
+    -------
+    dict
+        ``{"vehicle": Path, "bridge": Path}``, or ``{"vehicle": Path, "road": Path}``
+        without a bridge.
+
+    Raises
+    ------
+    FmuCallError
+        A build failed.
+    """
+    if not isinstance(out_dir, (str, os.PathLike)):
+        raise ConfigError(f"out_dir must be a path, got {out_dir!r}")
+    return {role: ensure_fmu(spec, out_dir, force, backend, exact)
+            for role, spec in scenario_specs(scenario, step).items()}

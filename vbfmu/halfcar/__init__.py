@@ -1,6 +1,8 @@
-"""Seed Task 1 analyses of the 5-DOF half car: symbolic derivation (sympy, Lagrange),
-modal analysis, frequency response to the sine road, plots and the report.
+"""Seed Task 1: the 5-DOF half car's equations of motion derived from its energies by
+Lagrange's equations (sympy), :mod:`vbfmu.halfcar.derivation`.
 
-The numbers come from :mod:`vbfmu.physics.halfcar` (numpy only), which the tests check
-against the symbolic derivation in :mod:`vbfmu.halfcar.derivation`.
+The vehicle itself is the registered type ``halfcar_5dof`` (``models/halfcar_5dof.py``);
+the tests check that its matrices equal the derived ones, symbol for symbol. The modal
+analysis and frequency response that Task 1 asks for work for any vehicle and live in
+:mod:`vbfmu.analysis`.
 """

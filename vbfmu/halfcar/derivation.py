@@ -26,9 +26,12 @@ import sympy as sp
 from sympy.physics.mechanics import dynamicsymbols
 from sympy.physics.vector.printing import vlatex
 
-from ..physics.halfcar import DOFS, HalfCarParams
+from ..vehicles import VEHICLES
 
-#: HalfCarParams field -> printed symbol name
+#: DOF names in matrix order (those of the registered ``halfcar_5dof`` type)
+DOFS = ("x1", "x2", "xb", "theta_b", "xe")
+
+#: parameter name (of the ``halfcar_5dof`` type) -> printed symbol name
 PARAM_SYMBOLS = {
     "m": "m", "Mb": "M_b", "Ib": "I_b", "me": "m_e",
     "k": "k", "c": "c", "k1": "k_1", "c1": "c_1", "k2": "k_2", "c2": "c_2",
@@ -47,7 +50,8 @@ class HalfCarDerivation:
     t : sympy.Symbol
         Time [s].
     params : dict[str, sympy.Symbol]
-        One positive symbol per :class:`~vbfmu.physics.halfcar.HalfCarParams` field.
+        One symbol per parameter of the ``halfcar_5dof`` vehicle type (``d`` real, the
+        others positive).
     q : tuple of sympy expressions
         Generalized coordinates ``x1(t), x2(t), xb(t), theta_b(t), xe(t)``.
     y : tuple of sympy expressions
@@ -79,15 +83,15 @@ class HalfCarDerivation:
     Cy: sp.Matrix
     f: sp.Matrix
 
-    def numeric(self, p: HalfCarParams) -> dict[str, np.ndarray]:
-        """The matrices with the values of ``p`` substituted.
+    def numeric(self, values: dict) -> dict[str, np.ndarray]:
+        """The matrices with the parameter ``values`` (by name) substituted.
 
         Returns
         -------
         dict
             ``"M"``, ``"C"``, ``"K"`` (5x5) and ``"Ky"``, ``"Cy"`` (5x2) as float arrays, SI.
         """
-        subs = {s: getattr(p, name) for name, s in self.params.items()}
+        subs = {s: float(values[name]) for name, s in self.params.items()}
         return {name: np.array(getattr(self, name).subs(subs).evalf(), dtype=float)
                 for name in ("M", "C", "K", "Ky", "Cy")}
 
@@ -137,7 +141,7 @@ def energies(t, q, y, P):
     y : sequence of 2 functions of t
         Road elevation under the front (y1) and rear (y2) wheel.
     P : dict
-        Parameter symbols by :class:`HalfCarParams` field name.
+        Parameter symbols by parameter name.
     """
     x1, x2, xb, th, xe = q
     y1, y2 = y
@@ -198,6 +202,10 @@ def linearize(equations, t, q, y):
 def derive() -> HalfCarDerivation:
     """Derive the half car's linear equations of motion from T, V and R (cached)."""
     t = dynamicsymbols._t
+    vt = VEHICLES["halfcar_5dof"]
+    if vt.dof_names() != DOFS or {p.name for p in vt.params} != set(PARAM_SYMBOLS):
+        raise RuntimeError("the halfcar_5dof vehicle type no longer has the seed's DOFs "
+                           "and parameters")
     P = {name: sp.Symbol(sym, positive=True) for name, sym in PARAM_SYMBOLS.items()}
     P["d"] = sp.Symbol("d", real=True)  # the mount may sit behind the centre
     q = tuple(dynamicsymbols(DOF_SYMBOLS[name], real=True) for name in DOFS)

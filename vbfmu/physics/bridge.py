@@ -1,16 +1,62 @@
 """Euler-Bernoulli bridge by assumed modes: w(x, t) = phi(x) q(t).
 
-Mass, stiffness and (modal) damping matrices of the bridge alone, and its deflection and
-velocity at given points, for any registered basis.
+Mass, stiffness and (modal) damping matrices of the bridge alone, its modal decomposition
+(computed once per bridge, :attr:`Bridge.modes`, and used by every solver and FMU), and
+its deflection at given points, for any registered basis.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
 from .basis import Basis, make_basis
+from .params import Param
+
+#: the bridge's physical parameters (FMU parameter names; the experiment calls zeta
+#: ``damping_ratio``)
+BRIDGE_PARAMS = (
+    Param("L", "m", "span", gt=0),
+    Param("rho", "kg/m", "mass per unit length", gt=0),
+    Param("EI", "N.m2", "bending stiffness", gt=0),
+    Param("zeta", "", "modal damping ratio of every mode", ge=0, lt=1, default=0.0),
+)
+
+
+@dataclass(frozen=True)
+class BridgeModes:
+    """Mass-normalized undamped modes of the bridge alone: ``q = V eta``,
+    ``V^T M_b V = I``, ``V^T K_b V = diag(omega2)``, damping ``diag(two_zeta_omega)``.
+
+    Attributes
+    ----------
+    omega2 : ndarray, shape (n,)
+        Squared natural circular frequencies [rad^2/s^2], clipped at 0.
+    V : ndarray, shape (n, n)
+        Mode shapes in the basis coordinates.
+    vdiag : ndarray, shape (n,) or None
+        The diagonal of V when M_b and K_b are diagonal (the ``sine`` and ``eigen``
+        bases: the modes are the basis functions, and every product with V is O(n)).
+    two_zeta_omega : ndarray, shape (n,)
+        ``2 zeta omega_i`` [1/s].
+    """
+
+    omega2: np.ndarray
+    V: np.ndarray
+    vdiag: np.ndarray | None
+    two_zeta_omega: np.ndarray
+
+    def to_basis(self, eta) -> np.ndarray:
+        """``q = V eta`` (last axis n)."""
+        eta = np.asarray(eta, dtype=float)
+        return eta * self.vdiag if self.vdiag is not None else eta @ self.V.T
+
+    def project(self, r) -> np.ndarray:
+        """``r V`` for basis-coordinate loads ``r`` (last axis n): the modal loads."""
+        r = np.asarray(r, dtype=float)
+        return r * self.vdiag if self.vdiag is not None else r @ self.V
 
 
 @dataclass(frozen=True)
@@ -75,28 +121,37 @@ class Bridge:
         self.basis = make_basis(p.support, p.basis, p.n, p.L)
         self.M = p.rho * self.basis.mass_integrals()
         self.K = p.EI * self.basis.stiffness_integrals()
-        self.C = modal_damping(self.M, self.K, p.zeta)
+        if p.zeta == 0.0:
+            self.C = np.zeros((p.n, p.n))
+        else:  # C = M V diag(2 zeta omega) V^T M: the same ratio in every mode
+            MV = self.M @ self.modes.V
+            self.C = (MV * self.modes.two_zeta_omega) @ MV.T
 
     @property
     def n(self) -> int:
         return self.params.n
 
+    @cached_property
+    def modes(self) -> BridgeModes:
+        """The modal decomposition (once per bridge; see :class:`BridgeModes`)."""
+        Mb, Kb = self.M, self.K
+        if (np.count_nonzero(Mb - np.diag(np.diag(Mb))) == 0
+                and np.count_nonzero(Kb - np.diag(np.diag(Kb))) == 0):
+            vdiag = 1.0 / np.sqrt(np.diag(Mb))
+            V, omega2 = np.diag(vdiag), np.diag(Kb) / np.diag(Mb)
+        else:
+            vdiag = None
+            omega2, V = generalized_eigh(Kb, Mb)
+        omega2 = np.clip(omega2, 0.0, None)
+        return BridgeModes(omega2, V, vdiag, 2.0 * self.params.zeta * np.sqrt(omega2))
+
     def natural_frequencies(self) -> np.ndarray:
         """Natural circular frequencies of the bridge alone [rad/s], ascending."""
-        lam = generalized_eigvalsh(self.K, self.M)
-        return np.sqrt(np.clip(lam, 0.0, None))
+        return np.sort(np.sqrt(self.modes.omega2))
 
     def deflection(self, x, q):
         """Deflection w(x) = phi(x) q [m] at ``x`` [m] for coordinates ``q``."""
         return self.basis.phi(x) @ q
-
-
-def generalized_eigvalsh(K: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Eigenvalues of K v = lambda M v for symmetric K and SPD M (numpy only), ascending."""
-    Lc = np.linalg.cholesky(M)
-    Li = np.linalg.inv(Lc)
-    A = Li @ K @ Li.T
-    return np.linalg.eigvalsh(0.5 * (A + A.T))
 
 
 def generalized_eigh(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -106,17 +161,3 @@ def generalized_eigh(K: np.ndarray, M: np.ndarray) -> tuple[np.ndarray, np.ndarr
     A = Li @ K @ Li.T
     lam, Y = np.linalg.eigh(0.5 * (A + A.T))
     return lam, Li.T @ Y
-
-
-def modal_damping(M: np.ndarray, K: np.ndarray, zeta: float) -> np.ndarray:
-    """Damping matrix with the same ratio ``zeta`` in every undamped mode.
-
-    ``C = M V diag(2 zeta omega_i) V^T M`` with mass-normalized modes V.
-    """
-    n = M.shape[0]
-    if zeta == 0.0:
-        return np.zeros((n, n))
-    lam, V = generalized_eigh(K, M)
-    omega = np.sqrt(np.clip(lam, 0.0, None))
-    MV = M @ V
-    return MV @ np.diag(2.0 * zeta * omega) @ MV.T

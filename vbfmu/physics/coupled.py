@@ -35,7 +35,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .bridge import Bridge, generalized_eigh
+from .bridge import Bridge
+from .contact import ContactKinematics, contact_rows
 from .road import RoadProfile
 from .vehicle import LinearVehicle
 
@@ -74,10 +75,12 @@ class CoupledModel:
         self.nv = vehicle.nv
         self.nc = vehicle.nc
         self.offsets = vehicle.offsets
+        self.kinematics = ContactKinematics(self.x_ref0, tuple(self.offsets), self.v)
+        self.tyres = vehicle.tyre_map(self.gravity)
         self.k = vehicle.k_tire
         self.c = vehicle.c_tire
         self.S = vehicle.contact_selector()
-        self.P = vehicle.preloads() + (vehicle.static_weights() if gravity else 0.0)
+        self.P = self.tyres.F0
 
     @classmethod
     def from_scenario(cls, scenario) -> CoupledModel:
@@ -86,9 +89,9 @@ class CoupledModel:
                    scenario.gravity, scenario.convective, scenario.road)
 
     # -- contacts ------------------------------------------------------------------------
-    def positions(self, t: float) -> np.ndarray:
-        """Contact positions x_j(t) [m], shape (nc,)."""
-        return self.x_ref0 + self.offsets + self.v * t
+    def positions(self, t) -> np.ndarray:
+        """Contact positions x_j(t) [m]: shape (nc,), or (nt, nc) for times (nt,)."""
+        return self.kinematics.positions(t)
 
     def rows(self, x) -> tuple[np.ndarray, np.ndarray]:
         """``phi(x_j)`` and ``phi'(x_j)`` rows [-], [1/m], zero off the span, (nc, n)."""
@@ -96,8 +99,6 @@ class CoupledModel:
         if self.bridge is None:
             z = np.zeros((x.size, 0))
             return z, z
-        from .contact import contact_rows
-
         return contact_rows(self.bridge.basis, x)
 
     def road_motion(self, x) -> tuple[np.ndarray, np.ndarray]:
@@ -117,7 +118,7 @@ class CoupledModel:
         """
         scalar = np.ndim(t) == 0
         t = np.atleast_1d(np.asarray(t, dtype=float))
-        x = self.x_ref0 + self.offsets[None, :] + self.v * t[:, None]  # (nt, nc)
+        x = self.positions(t)  # (nt, nc)
         r, rd = self.road_motion(x.ravel())
         g = r.reshape(x.shape).copy()
         gd = rd.reshape(x.shape).copy()
@@ -185,16 +186,6 @@ class CoupledModel:
             Q[n:] += e * fr
         return M, C, K, Q
 
-    def impulse_load(self, contact: int, I0: float) -> np.ndarray:
-        """Generalized impulse Q [N s] on q_a of ``I0`` at vehicle contact ``contact``.
-
-        The velocity jump is ``dq_a' = M_a^-1 Q`` (only vehicle DOFs move: M_a is block
-        diagonal).
-        """
-        Q = np.zeros(self.n + self.nv)
-        Q[self.n :] = self.S[contact] * float(I0)
-        return Q
-
 
 class ModalSystem:
     """Fast first-order form of the coupled equations in the bridge's modal coordinates.
@@ -215,19 +206,10 @@ class ModalSystem:
         self.n, self.nv = n, nv
         self.N = n + nv
         if n:
-            Mb, Kb = m.bridge.M, m.bridge.K
-            diag = (np.count_nonzero(Mb - np.diag(np.diag(Mb))) == 0
-                    and np.count_nonzero(Kb - np.diag(np.diag(Kb))) == 0)
-            if diag:
-                self.vdiag = 1.0 / np.sqrt(np.diag(Mb))
-                self.V = np.diag(self.vdiag)
-                omega2 = np.diag(Kb) / np.diag(Mb)
-            else:
-                self.vdiag = None
-                lam, self.V = generalized_eigh(Kb, Mb)
-                omega2 = lam
-            self.omega2 = np.clip(omega2, 0.0, None)
-            self.two_zeta_omega = 2.0 * m.bridge.params.zeta * np.sqrt(self.omega2)
+            modes = m.bridge.modes
+            self.vdiag, self.V = modes.vdiag, modes.V
+            self.omega2 = modes.omega2
+            self.two_zeta_omega = modes.two_zeta_omega
             self.basis = m.bridge.basis
         else:
             self.vdiag, self.V = np.ones(0), np.zeros((0, 0))
@@ -239,8 +221,8 @@ class ModalSystem:
             # u'' = Av [u; u'] + M_v^-1 S^T F_dyn
             self.Av = np.hstack([-Minv @ m.vehicle.K, -Minv @ m.vehicle.C])
             self.MinvST = Minv @ m.S.T
-            # tire part of F_dyn from the vehicle side: -[k S, c S] [u; u']
-            self.Hv = np.hstack([m.k[:, None] * m.S, m.c[:, None] * m.S])
+            # tire part of F_dyn from the vehicle side (the tyre law): -Hz [u; u']
+            self.Hv = -m.tyres.Hz
         else:
             self.Minv = self.Av = np.zeros((0, 0))
             self.MinvST = np.zeros((0, m.nc))
@@ -310,8 +292,8 @@ class ModalSystem:
         on_mask = np.asarray(on_span, bool) if n else np.zeros(nc, bool)
         on = np.flatnonzero(on_mask)
         all_on = on.size == nc
-        x0 = m.x_ref0 + m.offsets
-        x0on = x0[on]
+        kin = m.kinematics
+        kin_on = kin.subset(on)
         v = m.v
         k, c = m.k, m.c
         kon, con = k[on], c[on]
@@ -324,14 +306,13 @@ class ModalSystem:
         vdiag, V = self.vdiag, self.V
         basis = self.basis
         zeros_nc = np.zeros(nc)
-        cv = c * v
 
         def psi_rows(t):
-            phi = basis.rows(x0on + v * t)
+            phi = basis.rows(kin_on.positions(t))
             return phi * vdiag if vdiag is not None else phi @ V
 
         def dpsi_rows(t):
-            _, dphi, _ = basis._eval(x0on + v * t)
+            _, dphi, _ = basis._eval(kin_on.positions(t))
             return dphi * vdiag if vdiag is not None else dphi @ V
 
         def f(t, z):
@@ -343,8 +324,8 @@ class ModalSystem:
             else:
                 Fdyn = zeros_nc.copy()
             if road is not None:
-                x = x0 + v * t
-                Fdyn += k * road.elevation(x) + cv * road.slope(x)
+                r, rd = road.motion(kin.positions(t), v)
+                Fdyn += k * r + c * rd
             if on.size:
                 psi = psi_rows(t)
                 fb = kon * (psi @ eta) + con * (psi @ etad)
@@ -378,7 +359,7 @@ class ModalSystem:
         n, nv = self.n, self.nv
         n2, N2 = 2 * n, 2 * self.N
         on = np.flatnonzero(np.asarray(on_span, bool)) if n else np.zeros(0, int)
-        x0on = (m.x_ref0 + m.offsets)[on]
+        kin_on = m.kinematics.subset(on)
         v = m.v
         kon, con = m.k[on], m.c[on]
         conv = m.convective and on.size > 0
@@ -387,7 +368,7 @@ class ModalSystem:
         vdiag, V, basis = self.vdiag, self.V, self.basis
 
         def rows(t):
-            phi, dphi, _ = basis._eval(x0on + v * t)
+            phi, dphi, _ = basis._eval(kin_on.positions(t))
             if vdiag is not None:
                 return phi * vdiag, dphi * vdiag
             return phi @ V, dphi @ V

@@ -45,9 +45,16 @@ class RoadProfile:
         h = 1e-4
         return (self.slope(x + h) - self.slope(x - h)) / (2.0 * h)
 
-    def motion(self, x, v):
-        """Ground displacement and velocity ``(r(x), v r'(x))`` seen by contacts at ``x``."""
-        return self.elevation(x), v * self.slope(x)
+    def motion(self, x, v, order: int = 1):
+        """What contacts at ``x`` [m] moving at ``v`` [m/s] see of the road (defined once)::
+
+            w = r(x),   w' = v r'(x),   w'' = v^2 r''(x)
+
+        Returns ``(w, w')`` [m, m/s], and ``w''`` [m/s^2] too for ``order`` 2.
+        """
+        if order < 2:
+            return self.elevation(x), v * self.slope(x)
+        return self.elevation(x), v * self.slope(x), v * v * self.curvature(x)
 
     def breakpoints(self) -> np.ndarray:
         """Positions [m] where r or r' is not continuous (empty for smooth profiles)."""
@@ -266,9 +273,12 @@ class _CubicProfile(RoadProfile):
     def curvature(self, x):
         return self._eval(x, 2)[2]
 
-    def motion(self, x, v):
-        r, dr = self._eval(x, 1)
-        return r, v * dr
+    def motion(self, x, v, order: int = 1):
+        if order < 2:
+            r, dr = self._eval(x, 1)
+            return r, v * dr
+        r, dr, d2r = self._eval(x, 2)
+        return r, v * dr, v * v * d2r
 
 
 class TabulatedRoad(_CubicProfile):
@@ -499,7 +509,8 @@ class ISO8608Road(_CubicProfile):
         return self._cubic(xp, order)
 
 
-_PROFILES = {"flat": FlatRoad, "sine": SineRoad, "step": StepRoad, "ramp": RampRoad,
+#: the road registry: profile name -> class (``spec()["profile"]``)
+PROFILES = {"flat": FlatRoad, "sine": SineRoad, "step": StepRoad, "ramp": RampRoad,
              "tabulated": TabulatedRoad, "iso8608": ISO8608Road}
 
 
@@ -515,6 +526,6 @@ def road_from_spec(spec: dict | None) -> RoadProfile:
         return FlatRoad()
     spec = dict(spec)
     kind = spec.pop("profile", None)
-    if kind not in _PROFILES:
-        raise ValueError(f"unknown road profile {kind!r}; allowed: {sorted(_PROFILES)}")
-    return _PROFILES[kind](**spec)
+    if kind not in PROFILES:
+        raise ValueError(f"unknown road profile {kind!r}; allowed: {sorted(PROFILES)}")
+    return PROFILES[kind](**spec)

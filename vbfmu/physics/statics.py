@@ -12,15 +12,6 @@ import numpy as np
 from .contact import contact_rows
 
 
-def static_loads(vehicle, gravity: bool) -> np.ndarray:
-    """Constant contact loads ``P_j = preload_j + [gravity] weight_j`` [N], compression
-    positive, shape (nc,): what the vehicle puts on the bridge at rest."""
-    P = vehicle.preloads().astype(float)
-    if gravity:
-        P = P + vehicle.static_weights()
-    return P
-
-
 def static_coordinates(bridge, x_loads, P, K_inv=None) -> np.ndarray:
     """Static bridge coordinates under loads ``P`` [N] at positions ``x_loads`` [m].
 

@@ -1,0 +1,156 @@
+"""What each FMU of a scenario is built for (its structure) and started with (its values).
+
+A :class:`FmuSpec` is everything a backend needs to build one FMU: the model kind, the
+file name, the structure file the model reads (structural choices, variable starts and
+the DefaultExperiment) and, for a vehicle, its type's definition. The structure goes
+whole into the cache key, so an FMU is rebuilt when anything it carries changes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..vehicles import VEHICLES
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """One FMU to build.
+
+    Attributes
+    ----------
+    kind : str
+        ``"vehicle"``, ``"bridge"`` or ``"road"``.
+    file_name : str
+        ``vehicle_<type>.fmu``, ``bridge_<support>_<basis>_n<n>_nc<nc>.fmu``, ...
+    structure : dict
+        The JSON the model reads (``vbfmu_structure.json``).
+    vehicle_type : str, optional
+        Registry name of the vehicle type (vehicles only).
+    vehicle_structure : object, optional
+        The type's structure model (``linear``, ``moving_force``).
+    """
+
+    kind: str
+    file_name: str
+    structure: dict
+    vehicle_type: str | None = None
+    vehicle_structure: object = None
+
+    @property
+    def start_values(self) -> dict:
+        return dict(self.structure.get("start", {}))
+
+    def model(self):
+        """The :class:`~vbfmu.fmu.core.base.FmuModel` of this spec, in process."""
+        from .core.bridge import BridgeModel
+        from .core.road import RoadModel
+        from .core.vehicle import VehicleModel
+
+        if self.kind == "vehicle":
+            vt = VEHICLES[self.vehicle_type]
+            s = self.vehicle_structure
+            return VehicleModel(self.structure, lambda values: vt.build(values, s))
+        return {"bridge": BridgeModel, "road": RoadModel}[self.kind](self.structure)
+
+
+def _default_experiment(scenario, step: float | None) -> dict:
+    if step is None:
+        step = getattr(getattr(getattr(scenario, "exp", None), "master", None), "step", None)
+    de = {"start_time": float(scenario.t_start), "stop_time": float(scenario.t_end)}
+    if step is not None:
+        de["step_size"] = float(step)
+    return de
+
+
+def vehicle_start_values(scenario) -> dict:
+    """Parameter and start values of the vehicle FMU by variable name: the type's
+    parameters, ``speed``, ``x_ref0``, ``gravity`` and ``<dof>_0``, ``<dof>_dot_0``."""
+    veh = scenario.vehicle
+    vals = {k: float(v) for k, v in veh.params.items()}
+    vals["speed"] = float(scenario.speed)
+    vals["x_ref0"] = float(scenario.x_ref0)
+    vals["gravity"] = bool(scenario.gravity)
+    for i, d in enumerate(veh.dofs):
+        vals[f"{d}_0"] = float(scenario.u0[i])
+        vals[f"{d}_dot_0"] = float(scenario.ud0[i])
+    return vals
+
+
+def bridge_start_values(scenario) -> dict:
+    """Parameter values of the bridge FMU by variable name (``L, rho, EI, zeta,
+    convective``); structural choices (n, support, basis, nc, deck road) are fixed by the
+    build."""
+    if scenario.bridge is None:
+        raise ValueError("scenario has no bridge")
+    p = scenario.bridge.params
+    return {"L": float(p.L), "rho": float(p.rho), "EI": float(p.EI), "zeta": float(p.zeta),
+            "convective": bool(scenario.convective)}
+
+
+def vehicle_spec(scenario, step: float | None = None) -> FmuSpec:
+    """The vehicle FMU of ``scenario`` (``step``: the DefaultExperiment's step [s])."""
+    veh = scenario.vehicle
+    vt = VEHICLES[veh.name]
+    s = None if veh.structure is None or vt.structure is None else \
+        vt.structure.model_validate(veh.structure)
+    structure = {
+        "kind": "vehicle", "vehicle_type": veh.name, "dofs": list(veh.dofs),
+        "contacts": [c.name for c in veh.contacts], "dof_units": dict(veh.dof_units),
+        "params": [p.spec() for p in vt.params], "type_structure": veh.structure,
+        "model_identifier": f"vbfmu_vehicle_{veh.name}",
+        "description": f"vbfmu vehicle '{veh.name}' on the vbfmu contact interface "
+                       f"({veh.nc} contacts; DOFs {', '.join(veh.dofs) or 'none'})",
+        "start": vehicle_start_values(scenario),
+        "default_experiment": _default_experiment(scenario, step),
+    }
+    return FmuSpec("vehicle", f"vehicle_{veh.name}.fmu", structure, veh.name, s)
+
+
+def bridge_spec(scenario, step: float | None = None) -> FmuSpec:
+    """The bridge FMU of ``scenario`` (with the road profile on its deck, if any)."""
+    if scenario.bridge is None:
+        raise ValueError("scenario has no bridge")
+    p = scenario.bridge.params
+    nc = scenario.vehicle.nc
+    road = scenario.road.spec() if scenario.road is not None else None
+    deck = f", road '{road['profile']}' on the deck" if road else ""
+    structure = {
+        "kind": "bridge", "n": int(p.n), "support": p.support, "basis": p.basis,
+        "nc": int(nc), "road": road,
+        "model_identifier": "vbfmu_bridge",
+        "description": f"vbfmu Euler-Bernoulli bridge, {p.support}, {p.n} '{p.basis}' "
+                       f"assumed modes, {nc} moving contacts{deck}",
+        "start": bridge_start_values(scenario),
+        "default_experiment": _default_experiment(scenario, step),
+    }
+    name = f"bridge_{p.support}_{p.basis}_n{p.n}_nc{nc}" + (
+        f"_{road['profile']}" if road else "") + ".fmu"
+    return FmuSpec("bridge", name, structure)
+
+
+def road_spec(scenario, step: float | None = None) -> FmuSpec:
+    """The rigid-road FMU of ``scenario`` (its profile, or flat)."""
+    from ..physics.road import FlatRoad
+
+    road = (scenario.road if scenario.road is not None else FlatRoad()).spec()
+    nc = scenario.vehicle.nc
+    structure = {
+        "kind": "road", "nc": int(nc), "road": road, "model_identifier": "vbfmu_road",
+        "description": f"vbfmu rigid road, profile '{road['profile']}', {nc} moving "
+                       "contacts",
+        "start": {},
+        "default_experiment": _default_experiment(scenario, step),
+    }
+    return FmuSpec("road", f"road_{road['profile']}_nc{nc}.fmu", structure)
+
+
+def scenario_specs(scenario, step: float | None = None) -> dict[str, FmuSpec]:
+    """Every FMU a co-simulation of ``scenario`` needs: ``vehicle`` and ``bridge``, or
+    ``vehicle`` and ``road`` (the ground) without a bridge."""
+    specs = {"vehicle": vehicle_spec(scenario, step)}
+    if scenario.bridge is not None:
+        specs["bridge"] = bridge_spec(scenario, step)
+    else:
+        specs["road"] = road_spec(scenario, step)
+    return specs
