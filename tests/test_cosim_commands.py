@@ -17,7 +17,7 @@ SEED = "experiments/seed_bridge.yaml"
 def fake_slaves(monkeypatch):
     import vbfmu.cosim as cosim
 
-    monkeypatch.setattr(cosim, "run_cosim", functools.partial(cosim.run_cosim, fake=True))
+    monkeypatch.setattr(cosim, "run_cosim", functools.partial(cosim.run_cosim, backend="inprocess"))
 
 
 def test_compare_passes_within_tolerance(tmp_path, capsys):
@@ -82,18 +82,18 @@ def test_run_with_a_failing_fmu_writes_a_partial_result_and_exits_1(tmp_path, ca
     from vbfmu.cosim import live_slaves
     from vbfmu.cosim.overrides import with_overrides
 
-    real = cosim.run_cosim.func  # the fixture's partial(run_cosim, fake=True)
+    real = cosim.run_cosim.func  # the fixture's partial(run_cosim, backend="inprocess")
 
     def failing(scenario, **kw):
         def inject(role, slave):
-            if role == "ground":
-                slave.fail_at = 0.2
-            return slave
+            from vbfmu.cosim.faults import FailingSlave
+
+            return FailingSlave(slave, 0.2) if role == "ground" else slave
 
         kw.setdefault("wrap", inject)
         return real(scenario, **kw)
 
-    monkeypatch.setattr(cosim, "run_cosim", functools.partial(failing, fake=True))
+    monkeypatch.setattr(cosim, "run_cosim", functools.partial(failing, backend="inprocess"))
     exp = tmp_path / "short.yaml"
     import yaml
 

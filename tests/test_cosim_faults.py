@@ -8,6 +8,7 @@ import pytest
 
 from vbfmu.config import load_experiment
 from vbfmu.cosim import FmuSlave, MasterSettings, live_slaves, run_cosim
+from vbfmu.cosim.faults import FailingSlave
 from vbfmu.cosim.master import ground_leave_times
 from vbfmu.cosim.overrides import with_overrides
 from vbfmu.errors import FmuCallError
@@ -56,11 +57,9 @@ def test_dostep_failure_gives_a_partial_result(role, status):
     sc = scenario()
 
     def inject(r, slave):
-        if r == role:
-            slave.fail_at, slave.fail_status = 0.4, status
-        return slave
+        return FailingSlave(slave, 0.4, status) if r == role else slave
 
-    res = run_cosim(sc, fake=True, wrap=inject)
+    res = run_cosim(sc, backend="inprocess", wrap=inject)
     assert res.status == "partial" and not res.success
     assert "fmi2DoStep" in res.message and status in res.message
     assert "t = 0.4" in res.message or "t = 0.39" in res.message
@@ -78,7 +77,7 @@ def test_contact_leaving_the_ground():
     sc.road = _Flat()
     leaves = ground_leave_times(sc)
     assert leaves[0][1] == 1 and leaves[0][0] == pytest.approx((20.0 - 4.5) / 18.0)
-    res = run_cosim(sc, fake=True, settings=MasterSettings(step=1e-3))
+    res = run_cosim(sc, backend="inprocess", settings=MasterSettings(step=1e-3))
     assert res.status == "partial"
     assert "'front' leaves the ground at x = 20 m" in res.message
     assert "no bridge or road beyond it" in res.message
@@ -109,11 +108,13 @@ def test_ctrl_c_stops_cleanly_with_a_partial_result():
                 self.sent = True
                 os.kill(os.getpid(), signal.SIGINT)
 
-    res = run_cosim(sc, fake=True, wrap=lambda r, s: Interrupting(s) if r == "vehicle" else s)
+    before = signal.getsignal(signal.SIGINT)
+    res = run_cosim(sc, backend="inprocess",
+                    wrap=lambda r, s: Interrupting(s) if r == "vehicle" else s)
     assert res.status == "partial"
     assert "interrupted" in res.message
     assert 0.3 <= res.time[-1] < 0.35
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before  # the handler the run found
 
 
 def test_bad_master_settings():
@@ -121,6 +122,6 @@ def test_bad_master_settings():
 
     sc = scenario()
     with pytest.raises(ConfigError, match="master.step"):
-        run_cosim(sc, fake=True, settings=MasterSettings(step=2.0))
+        run_cosim(sc, backend="inprocess", settings=MasterSettings(step=2.0))
     with pytest.raises(ConfigError, match="master.algorithm"):
-        run_cosim(sc, fake=True, settings=MasterSettings(algorithm="newton"))
+        run_cosim(sc, backend="inprocess", settings=MasterSettings(algorithm="newton"))

@@ -1,8 +1,10 @@
-"""The master on pure-Python slaves, against the monolithic solver (a second method).
+"""The master on the shipped FMU models driven in process, against the monolithic solver
+(a second method).
 
-The fake slaves (vbfmu.cosim.fakes) follow the FMU variable contract with an exact LTI step
-for the car and RK4 substeps for the bridge, so what these tests measure is the coupling
-error of the master: its accuracy, its order of convergence, its handling of events.
+The in-process slaves (vbfmu.cosim.inprocess) run exactly the code of the FMUs (an exact
+LTI step for the car, exact modal steps for the bridge) without FMU packaging, so what
+these tests measure is the coupling error of the master: its accuracy, its order of
+convergence, its handling of events.
 """
 
 import numpy as np
@@ -45,7 +47,7 @@ def short_seed():
 
 
 def run(sc, **kw):
-    return run_cosim(sc, fake=True, settings=MasterSettings(**kw))
+    return run_cosim(sc, backend="inprocess", settings=MasterSettings(**kw))
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])

@@ -177,13 +177,13 @@ def test_numerical_failure_is_a_status_not_an_exception(tmp_path, monkeypatch, m
 
 
 def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
-    """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with its pure-Python fake
-    slaves, no FMU build) and writes the same columns as the monolithic run."""
+    """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with the FMU models in
+    process, no FMU build) and writes the same columns as the monolithic run."""
     import vbfmu.cosim as cosim
 
     real = cosim.run_cosim
     monkeypatch.setattr(cosim, "run_cosim", lambda sc, progress=None: real(sc, progress=False,
-                                                                          fake=True))
+                                                                          backend="inprocess"))
     exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
     assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
     assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),

@@ -11,8 +11,8 @@ Modules
 ``coupling``       ports and histories of the vehicle and ground units
 ``algorithms``     ``jacobi``, ``gauss-seidel``, ``iterative`` (strategy objects)
 ``master``         communication grid, events, initialization, stability, progress
-``ground``         rigid road and road-on-deck grounds the master evaluates itself
-``fakes``          pure-Python slaves with the FMU contract (tests, no FMUs needed)
+``inprocess``      the FMU models as slaves without FMU packaging (same code)
+``faults``         fault injection (a slave whose doStep fails on purpose)
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ __all__ = ["ALGORITHMS", "Algorithm", "FmuSlave", "Master", "MasterSettings", "S
 
 
 def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
-               fake: bool = False):
+               backend: str = "pythonfmu", step: float | None = None):
     """Instantiate the vehicle and ground slaves of ``scenario`` on ``stack``.
 
     Parameters
@@ -41,58 +41,46 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     fmu_dir : str or Path
         Where FMUs are built and cached.
     fmus : dict, optional
-        ``{"vehicle": path, "bridge": path or None}`` to use instead of building; without a
-        bridge, ``"road": path`` (a rigid-road FMU, :func:`vbfmu.fmu.ensure_road_fmu`) is
-        the ground instead of the master's own road evaluation.
-    fake : bool
-        Use the pure-Python slaves of :mod:`vbfmu.cosim.fakes` (no FMUs).
+        ``{"vehicle": path, "bridge" | "road": path}`` to use instead of building.
+    backend : str
+        An FMU backend of :data:`vbfmu.fmu.BACKENDS`, or ``"inprocess"``: the same models
+        driven in this process without FMU packaging (:mod:`vbfmu.cosim.inprocess`).
+    step : float, optional
+        Communication step [s] written as the FMUs' DefaultExperiment.
 
     Returns
     -------
     (vehicle, ground, vehicle_start, ground_start)
     """
-    from .ground import RoadGround, RoadOnDeck
+    from ..fmu import bridge_start_values, scenario_specs, vehicle_start_values
 
-    nc = scenario.vehicle.nc
-    if fake:
-        from .fakes import FakeBridge, FakeVehicle
-
-        vehicle = stack.enter_context(FakeVehicle(scenario))
-        vstart = FakeVehicle.start_values(scenario)
-        bridge = stack.enter_context(FakeBridge(scenario)) if scenario.bridge is not None \
-            else None
-        bstart = {}
-        if bridge is None:
-            ground = stack.enter_context(RoadGround(scenario.road, nc))
-        elif scenario.road is not None:
-            ground = stack.enter_context(RoadOnDeck(bridge, scenario.road, nc))
-        else:
-            ground = bridge
-        return vehicle, ground, vstart, bstart
-    from ..fmu import bridge_start_values, ensure_fmus, vehicle_start_values
-
-    paths = fmus if fmus is not None else ensure_fmus(scenario, out_dir=fmu_dir)
-    vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
     vstart = vehicle_start_values(scenario)
-    bstart = {}
-    if scenario.bridge is not None:
-        bpath = paths.get("bridge")
-        if bpath is None:
-            from ..errors import FmuCallError
+    gstart = bridge_start_values(scenario) if scenario.bridge is not None else {}
+    ground_role = "bridge" if scenario.bridge is not None else "road"
+    if backend == "inprocess" and fmus is None:
+        from .inprocess import InProcessSlave
 
-            raise FmuCallError("bridge", "load", "the scenario has a bridge but no "
-                               "bridge FMU was given")
-        ground = stack.enter_context(FmuSlave(bpath, "bridge"))
-        bstart = bridge_start_values(scenario)
-    elif paths.get("road") is not None:  # a road FMU
-        ground = stack.enter_context(FmuSlave(paths["road"], "road"))
-    else:
-        ground = stack.enter_context(RoadGround(scenario.road, nc))
-    return vehicle, ground, vstart, bstart
+        specs = scenario_specs(scenario, step)
+        vehicle = stack.enter_context(InProcessSlave(specs["vehicle"].model(), "vehicle"))
+        ground = stack.enter_context(InProcessSlave(specs[ground_role].model(), ground_role))
+        return vehicle, ground, vstart, gstart
+    if fmus is None:
+        from ..fmu import ensure_fmus
+
+        fmus = ensure_fmus(scenario, out_dir=fmu_dir, backend=backend, step=step)
+    paths = dict(fmus)
+    if paths.get(ground_role) is None:
+        from ..errors import FmuCallError
+
+        raise FmuCallError(ground_role, "load", f"the scenario needs a {ground_role} FMU "
+                           "and none was given")
+    vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
+    ground = stack.enter_context(FmuSlave(paths[ground_role], ground_role))
+    return vehicle, ground, vstart, gstart
 
 
-def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool = False,
-              settings: MasterSettings | None = None, wrap=None):
+def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None,
+              backend: str = "pythonfmu", settings: MasterSettings | None = None, wrap=None):
     """Run ``scenario`` by co-simulation of its vehicle and bridge FMUs.
 
     Parameters
@@ -104,9 +92,10 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
         FMU build and cache directory (``vbfmu.fmu.ensure_fmus``).
     fmus : dict, optional
         FMU files to use instead of building: ``{"vehicle": path, "bridge": path}``, or
-        ``{"vehicle": path, "road": path}`` for a rigid-road FMU as the ground.
-    fake : bool
-        Use pure-Python slaves instead of FMUs (testing).
+        ``{"vehicle": path, "road": path}`` on a rigid road.
+    backend : str
+        FMU backend (:data:`vbfmu.fmu.BACKENDS`), or ``"inprocess"`` for the same models
+        without FMU packaging.
     settings : MasterSettings, optional
         Default: from ``scenario.exp.master``.
     wrap : callable, optional
@@ -132,7 +121,8 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
     if settings is None:
         settings = MasterSettings.from_config(getattr(exp, "master", None))
     with contextlib.ExitStack() as stack:
-        vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, fake)
+        vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, backend,
+                                                     settings.step)
         if wrap is not None:
             vehicle = wrap("vehicle", vehicle)
             ground = wrap("ground", ground)

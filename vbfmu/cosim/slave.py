@@ -12,8 +12,8 @@ For the hot loop, :meth:`SlaveBase.real_port` pre-builds the value-reference arr
 value buffer for a fixed list of variables, so a get or set is one foreign call with no
 Python-side conversion.
 
-:class:`SlaveBase` is the interface the master relies on; the pure-Python slaves of
-:mod:`vbfmu.cosim.fakes` implement it too, so every algorithm runs without FMUs.
+:class:`SlaveBase` is the interface the master relies on; the in-process slaves of
+:mod:`vbfmu.cosim.inprocess` (the FMU models without packaging) implement it too.
 """
 
 from __future__ import annotations
