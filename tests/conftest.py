@@ -14,20 +14,20 @@ def fmu_dir(tmp_path_factory):
 @pytest.fixture(scope="session")
 def seed_vehicle_fmu(fmu_dir):
     """The seed experiment's scenario and its vehicle FMU: ``(scenario, Path)``."""
-    from fmu_helpers import seed_scenario
+    from fmu_helpers import SEED_STEP, seed_scenario
 
     from vbfmu.fmu import ensure_fmu, vehicle_spec
 
     sc = seed_scenario()
-    return sc, ensure_fmu(vehicle_spec(sc), fmu_dir)
+    return sc, ensure_fmu(vehicle_spec(sc, SEED_STEP), fmu_dir)
 
 
 @pytest.fixture(scope="session")
 def seed_fmus(fmu_dir):
     """The seed scenario and its FMUs: ``(scenario, {"vehicle": Path, "bridge": Path})``."""
-    from fmu_helpers import seed_scenario
+    from fmu_helpers import SEED_STEP, seed_scenario
 
     from vbfmu.fmu import ensure_fmus
 
     sc = seed_scenario()
-    return sc, ensure_fmus(sc, fmu_dir)
+    return sc, ensure_fmus(sc, fmu_dir, step=SEED_STEP)

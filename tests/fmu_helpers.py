@@ -8,6 +8,8 @@ import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
 SEED = REPO / "experiments" / "seed_bridge.yaml"
+#: the seed experiment's communication step [s] (master.step), the FMUs' DefaultExperiment
+SEED_STEP = 1e-3
 
 
 def seed_scenario(path=SEED, **updates):

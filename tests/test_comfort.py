@@ -20,6 +20,7 @@ from vbfmu.analysis.comfort import (
     wk_response,
     write_comfort_outputs,
 )
+from vbfmu.physics.coupled import CoupledModel
 from vbfmu.physics.road import SineRoad
 from vbfmu.results import SimulationResult
 from vbfmu.scenario import Scenario
@@ -80,10 +81,6 @@ def test_time_and_psd_routes_agree_on_random_vibration():
 # --- body acceleration from a vehicle result ------------------------------------------
 
 
-class _Exp:
-    name = "synthetic"
-
-
 def _sprung_mass_on_sine(t, m=400.0, k=1.6e5, c=2.0e3, v=20.0, y0=0.01, Lr=2.0):
     """Closed-form steady state of a sprung mass on r = y0 sin(x / Lr) at speed v."""
     veh = build_vehicle("sprung_mass", m=m, k=k, c=c)
@@ -95,8 +92,8 @@ def _sprung_mass_on_sine(t, m=400.0, k=1.6e5, c=2.0e3, v=20.0, y0=0.01, Lr=2.0):
     x = v * t
     r, rd = road.motion(x, v)
     F = -k * (z - r) - c * (zd - rd)  # contact force, compression +, no gravity
-    sc = Scenario(exp=_Exp(), vehicle=veh, bridge=None, speed=v, x_ref0=0.0, t_start=0.0,
-                  t_end=float(t[-1]), t_out=t, impulse=None, road=road)
+    sc = Scenario(name="synthetic", model=CoupledModel(veh, None, v, 0.0, road=road),
+                  t_start=0.0, t_end=float(t[-1]), t_out=t)
     res = SimulationResult(t, {"vehicle.z": z, "vehicle.z_dot": zd, "contact.wheel.x": x,
                                "contact.wheel.w": r, "contact.wheel.F": F}, solver="exact")
     return sc, res, -(w**2) * z, w**2 * abs(H) * y0

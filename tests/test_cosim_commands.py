@@ -84,14 +84,14 @@ def test_run_with_a_failing_fmu_writes_a_partial_result_and_exits_1(tmp_path, ca
 
     real = cosim.run_cosim.func  # the fixture's partial(run_cosim, backend="inprocess")
 
-    def failing(scenario, **kw):
+    def failing(scenario, settings=None, **kw):
         def inject(role, slave):
             from vbfmu.cosim.faults import FailingSlave
 
             return FailingSlave(slave, 0.2) if role == "ground" else slave
 
         kw.setdefault("wrap", inject)
-        return real(scenario, **kw)
+        return real(scenario, settings, **kw)
 
     monkeypatch.setattr(cosim, "run_cosim", functools.partial(failing, backend="inprocess"))
     exp = tmp_path / "short.yaml"

@@ -74,7 +74,7 @@ class _Flat(FlatRoad):
 
 def test_contact_leaving_the_ground():
     sc = scenario(bridge=None)
-    sc.road = _Flat()
+    sc.model.road = _Flat()
     leaves = ground_leave_times(sc)
     assert leaves[0][1] == 1 and leaves[0][0] == pytest.approx((20.0 - 4.5) / 18.0)
     res = run_cosim(sc, backend="inprocess", settings=MasterSettings(step=1e-3))
@@ -86,7 +86,7 @@ def test_contact_leaving_the_ground():
 
 def test_road_joined_to_a_bridge_is_one_ground():
     sc = scenario()
-    sc.road = _Flat()
+    sc.model.road = _Flat()
     assert ground_leave_times(sc) == []  # [-10, 20] and the span [0, 400] overlap
 
 
@@ -123,5 +123,9 @@ def test_bad_master_settings():
     sc = scenario()
     with pytest.raises(ConfigError, match="master.step"):
         run_cosim(sc, backend="inprocess", settings=MasterSettings(step=2.0))
-    with pytest.raises(ConfigError, match="master.algorithm"):
-        run_cosim(sc, backend="inprocess", settings=MasterSettings(algorithm="newton"))
+    # the settings check themselves, before any run
+    with pytest.raises(ValueError, match="unknown master algorithm 'newton'; allowed: "
+                                         "gauss-seidel, iterative, jacobi"):
+        MasterSettings(algorithm="newton")
+    with pytest.raises(ValueError, match="greater than 0"):
+        MasterSettings(step=-1e-3)

@@ -8,7 +8,7 @@ import shutil
 
 import numpy as np
 import pytest
-from fmu_helpers import Slave
+from fmu_helpers import SEED, Slave
 
 pytestmark = pytest.mark.fmu
 
@@ -112,7 +112,9 @@ def test_container_converges_to_the_monolithic_solution(containers):
 
     sc, _, cont = containers
     mono = solve_monolithic(seed_scenario(time={"t_end": T, "output_dt": 2 * H}))
-    tol = sc.exp.compare.tolerance
+    from vbfmu.config import load_experiment
+
+    tol = load_experiment(SEED).compare.tolerance
     err = {}
     for mode in ("jacobi", "jacobi-2h"):
         res = simulate_fmu(str(cont[mode]), stop_time=T, step_size=H * (2 if "2h" in mode else 1),

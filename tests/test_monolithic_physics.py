@@ -8,7 +8,7 @@ from scipy.linalg import expm
 from vbfmu.channels import make_channels
 from vbfmu.config.loader import validate_experiment
 from vbfmu.monolithic import integrate, solve_monolithic
-from vbfmu.physics.coupled import CoupledModel, ModalSystem
+from vbfmu.physics.coupled import ModalSystem
 from vbfmu.scenario import build_scenario
 
 CAR = dict(type="rigid_2dof", m=2000.0, I=1500.0, a=3.0, k1=4.0e5, k2=4.5e5, c1=0.0, c2=0.0,
@@ -40,7 +40,7 @@ def _energy_terms(sc, tr, mask_t=None):
     objects (not from the solver's right-hand side). ``mask_t``: decide which contacts are
     on the span at that time instead of at each sample (for one stretch between events)."""
     br, veh = sc.bridge, sc.vehicle
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     t, q, qd, u, ud = tr.t, tr.q, tr.qd, tr.u, tr.ud
     E = 0.5 * np.einsum("ti,ij,tj->t", qd, br.M, qd) + 0.5 * np.einsum("ti,ij,tj->t", q, br.K, q)
     E += 0.5 * np.einsum("ti,ij,tj->t", ud, veh.M, ud) + 0.5 * np.einsum("ti,ij,tj->t", u, veh.K, u)
@@ -298,7 +298,7 @@ def test_modal_rhs_matches_dense_assembly(opts, t):
     opts["bridge"] = dict(opts["bridge"], damping_ratio=0.03)
     opts["vehicle"] = dict(opts.get("vehicle", {}), c1=1000.0)
     sc = scenario(time={"t_end": 3.5}, **opts)
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     ms = ModalSystem(model)
     rng = np.random.default_rng(7)
     n, nv = model.n, model.nv
@@ -322,7 +322,7 @@ def test_modal_rhs_matches_dense_assembly(opts, t):
 @pytest.mark.parametrize("t", [0.2, 2.95])
 def test_jacobian_matches_finite_differences(opts, t):
     sc = scenario(time={"t_end": 3.5}, vehicle=dict(c1=1000.0, c2=700.0), **opts)
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     ms = ModalSystem(model)
     on = (model.positions(t) >= 0) & (model.positions(t) <= sc.bridge.params.L)
     f, jac = ms.rhs_factory(on), ms.jacobian_factory(on)

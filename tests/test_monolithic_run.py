@@ -106,7 +106,7 @@ def test_failed_run_is_marked_and_gets_no_plots(tmp_path, monkeypatch, capsys):
     exp = _write(tmp_path, _with(solver="monolithic"))
     sc = build_scenario(load_experiment(exp))
 
-    def broken(scenario, **kw):
+    def broken(scenario, settings=None, **kw):
         t = scenario.t_out[:5]
         nv, n = scenario.vehicle.nv, scenario.bridge.n
         ch = make_channels(scenario, t, np.zeros((5, n)), np.zeros((5, n)),
@@ -182,8 +182,8 @@ def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
     import vbfmu.cosim as cosim
 
     real = cosim.run_cosim
-    monkeypatch.setattr(cosim, "run_cosim", lambda sc, progress=None: real(sc, progress=False,
-                                                                          backend="inprocess"))
+    monkeypatch.setattr(cosim, "run_cosim", lambda sc, settings=None, progress=None: real(
+        sc, settings, progress=False, backend="inprocess"))
     exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
     assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
     assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),

@@ -100,7 +100,7 @@ def test_vehicle_and_road_fmus_in_fmucontainer_give_the_master_result(iso_case, 
     from vbfmu.fmu import vehicle_start_values
 
     sc, fmus = iso_case
-    h = sc.exp.master.step
+    h = 1e-3  # the master's default step, as run_cosim below uses
     veh, road = fmus["vehicle"].name, fmus["road"].name
     shutil.copy(fmus["vehicle"], tmp_path / veh)
     shutil.copy(fmus["road"], tmp_path / road)

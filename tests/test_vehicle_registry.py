@@ -171,11 +171,11 @@ def test_a_type_registered_in_a_test_runs_through_schema_solvers_and_fmus(truck,
     # independent truth: the axle loads carry the whole weight (whatever their split)
     assert veh.static_weights().sum() == pytest.approx((20000.0 + 3 * 800.0) * G, rel=1e-12)
     sc = build_scenario(exp)
-    mono = solve_monolithic(sc)
+    mono = solve_monolithic(sc, exp.monolithic)
     assert mono.success, mono.message
-    fmus = ensure_fmus(sc, tmp_path / "fmus")
+    fmus = ensure_fmus(sc, tmp_path / "fmus", step=exp.master.step)
     assert fmus["vehicle"].name == "vehicle_truck3_test.fmu"
-    cos = run_cosim(sc, fmus=fmus, progress=False)
+    cos = run_cosim(sc, exp.master, fmus=fmus, progress=False)
     assert cos.success, cos.message
     err = cos.compare(mono)
     for ch in ("vehicle.zb", "vehicle.th", "vehicle.zu1", "bridge.w_mid"):

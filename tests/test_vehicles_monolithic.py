@@ -13,9 +13,8 @@ import pytest
 
 from vbfmu.analysis.comfort import vehicle_accelerations, weighted_rms, wk
 from vbfmu.config.loader import validate_experiment
+from vbfmu.monolithic import solver as monolithic  # noqa: E402
 from vbfmu.scenario import build_scenario
-
-monolithic = pytest.importorskip("vbfmu.monolithic.solver")
 
 QC = {"type": "quarter_car", "ms": 250.0, "mu": 35.0, "ks": 16000.0, "cs": 1000.0,
       "kt": 160000.0, "ct": 50.0}
@@ -35,7 +34,18 @@ def _scenario(vehicle, road, t_end, speed=15.0, output_dt=0.005, x0=0.0, rtol=1e
     data = {**sections, "vehicle": {**vehicle, "speed": speed, "x0": x0}, "road": road,
             "time": {"t_end": t_end, "output_dt": output_dt}, "solver": "monolithic",
             "monolithic": {"method": "DOP853", "rtol": rtol, "atol": 1e-3 * rtol}}
-    return build_scenario(validate_experiment(data, "test.yaml"))
+    exp = validate_experiment(data, "test.yaml")
+    sc = build_scenario(exp)
+    SETTINGS[id(sc)] = exp.monolithic
+    return sc
+
+
+#: the monolithic settings of each scenario :func:`_scenario` made
+SETTINGS: dict = {}
+
+
+def _solve(sc):
+    return monolithic.solve_monolithic(sc, SETTINGS[id(sc)])
 
 
 def _harmonic_response(veh, x_c0, v, omegas, r_hat):
@@ -64,7 +74,7 @@ def test_steady_state_on_a_sine_road(vehicle):
     U = _harmonic_response(veh, x_c0, v, [w], [-1j * y0])[0]
     sc.u0[:] = np.real(U)
     sc.ud0[:] = np.real(1j * w * U)
-    res = monolithic.solve_monolithic(sc)
+    res = _solve(sc)
     assert res.success, res.message
     t = res.time
     for i, d in enumerate(veh.dofs):
@@ -78,7 +88,7 @@ def test_undamped_sprung_mass_on_an_ideal_step():
                    {"profile": "step", "height": h, "x0": x_step}, t_end=1.5, speed=v)
     t0 = x_step / v
     assert np.allclose(sc.events, [t0])
-    res = monolithic.solve_monolithic(sc)
+    res = _solve(sc)
     assert res.success, res.message
     t, z = res.time, res["vehicle.z"]
     exact = np.where(t >= t0, h * (1 - np.cos(np.sqrt(k / m) * (t - t0))), 0.0)
@@ -98,7 +108,7 @@ def test_quarter_car_iso_road_weighted_rms_equals_the_harmonic_sum():
     U = _harmonic_response(veh, x_c0, v, omegas, prof.amplitudes * np.exp(1j * prof.phases))
     sc.u0[:] = np.real(U.sum(axis=0))
     sc.ud0[:] = np.real((1j * omegas[:, None] * U).sum(axis=0))
-    res = monolithic.solve_monolithic(sc)
+    res = _solve(sc)
     assert res.success, res.message
     acc = vehicle_accelerations(res, sc)[:-1, 1]  # body zs, one full period
     fs = 1.0 / (T / 2500)

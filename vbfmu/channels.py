@@ -10,8 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .physics.coupled import CoupledModel
-
 
 def channel_names(scenario) -> list[str]:
     """The channel names :func:`make_channels` produces for ``scenario``, in order."""
@@ -53,7 +51,7 @@ def make_channels(scenario, t, q, qd, u, ud) -> dict[str, np.ndarray]:
           (``preload + [gravity] weight - k (u_d - w) - c (u_d' - w')``, with ``w'``
           including ``v dw/dx`` only when ``scenario.convective``, and always ``v r'``).
     """
-    model = CoupledModel.from_scenario(scenario)
+    model = scenario.model
     t = np.atleast_1d(np.asarray(t, dtype=float))
     nt = t.size
     n, nv = model.n, model.nv

@@ -48,7 +48,7 @@ def dynamic_amplification(result, scenario) -> dict | None:
 def run_summary(result, scenario) -> dict:
     """``result.summary()`` plus the experiment, wall time and DAF (when loads are on)."""
     s = result.summary()
-    s = {"experiment": scenario.name, "source": getattr(scenario.exp, "source", None),
+    s = {"experiment": scenario.name, "source": scenario.source,
          **s}
     s["wall_time_s"] = float(result.info.get("wall_time_s", s.get("wall_time_s", float("nan"))))
     s["options"] = {"gravity": bool(scenario.gravity),

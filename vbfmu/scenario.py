@@ -1,16 +1,19 @@
-"""An experiment turned into what every solver needs: physics objects, time span, output
-grid, event times and initial state. Defined once so that the monolithic solver and the
-co-simulation master run *the same* problem.
+"""An experiment turned into what every solver needs: the coupled model (physics objects),
+time span, output grid, event times, impulse and initial state. Defined once so that the
+monolithic solver and the co-simulation master run *the same* problem, and built once, at
+the boundary: :func:`build_scenario` is where an experiment's sections are checked
+against each other, so a scenario that exists is consistent.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import ConfigError
 from .physics.bridge import Bridge
+from .physics.coupled import CoupledModel
 from .physics.road import RoadProfile
 from .physics.vehicle import LinearVehicle
 
@@ -26,23 +29,20 @@ class Impulse:
 
 @dataclass
 class Scenario:
-    """Everything a solver needs, derived from an :class:`~vbfmu.config.Experiment`.
+    """Everything a solver needs.
 
     Attributes
     ----------
-    vehicle : LinearVehicle
-    bridge : Bridge or None
-        ``None``: the vehicle runs on rigid ground.
-    speed : float
-        Vehicle speed v [m/s].
-    x_ref0 : float
-        Position of the vehicle reference point at t = 0 [m]; contact j is at
-        ``x_ref0 + offset_j + v t``.
+    name : str
+        Experiment name.
+    model : CoupledModel
+        Vehicle, bridge (or None: rigid ground), road, speed, reference position, physics
+        options.
     t_start, t_end : float
         Time span [s].
     t_out : ndarray
-        Output grid, from t_start to t_end inclusive, step ``output_dt`` (last step
-        shortened so t_end is on the grid).
+        Output grid, from t_start to t_end inclusive (last step shortened so t_end is on
+        the grid).
     impulse : Impulse or None
     events : list of float
         Times in (t_start, t_end) where the dynamics change: the impulse, a contact
@@ -51,45 +51,68 @@ class Scenario:
         there.
     u0, ud0 : ndarray, shape (nv,)
         Vehicle initial displacements [m or rad] and velocities.
-    gravity, convective : bool
-        Physics options.
-    road : RoadProfile or None
-        Profile under the contacts: on rigid ground, or on the bridge deck (added to the
-        deflection). ``None`` means flat.
+    source : str or None
+        The experiment file (for messages).
     """
 
-    exp: object
-    vehicle: LinearVehicle
-    bridge: Bridge | None
-    speed: float
-    x_ref0: float
+    name: str
+    model: CoupledModel
     t_start: float
     t_end: float
     t_out: np.ndarray
-    impulse: Impulse | None
+    impulse: Impulse | None = None
     events: list = field(default_factory=list)
     u0: np.ndarray = None
     ud0: np.ndarray = None
-    gravity: bool = False
-    convective: bool = False
-    road: RoadProfile | None = None
+    source: str | None = None
+
+    def __post_init__(self):
+        nv = self.model.nv
+        self.u0 = np.zeros(nv) if self.u0 is None else np.asarray(self.u0, float)
+        self.ud0 = np.zeros(nv) if self.ud0 is None else np.asarray(self.ud0, float)
+
+    # -- the model's parts, by name --------------------------------------------------------
+    @property
+    def vehicle(self) -> LinearVehicle:
+        return self.model.vehicle
 
     @property
-    def name(self) -> str:
-        return self.exp.name
+    def bridge(self) -> Bridge | None:
+        return self.model.bridge
+
+    @property
+    def road(self) -> RoadProfile | None:
+        return self.model.road
+
+    @property
+    def speed(self) -> float:
+        return self.model.v
+
+    @property
+    def x_ref0(self) -> float:
+        return self.model.x_ref0
+
+    @property
+    def gravity(self) -> bool:
+        return self.model.gravity
+
+    @property
+    def convective(self) -> bool:
+        return self.model.convective
 
     def contact_positions(self, t) -> np.ndarray:
         """Contact positions [m] at time(s) ``t``: shape (nc,) or (len(t), nc)."""
-        from .physics.contact import ContactKinematics
+        return self.model.positions(t)
 
-        kin = ContactKinematics(self.x_ref0, tuple(self.vehicle.offsets), self.speed)
-        return kin.positions(t)
+    def copy(self) -> Scenario:
+        """A copy whose arrays (initial state, output grid) may be changed freely."""
+        return replace(self, t_out=self.t_out.copy(), u0=self.u0.copy(), ud0=self.ud0.copy(),
+                       events=list(self.events))
 
-    def contact_index(self, name: str) -> int:
-        return [c.name for c in self.vehicle.contacts].index(name)
 
-
-def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
+def output_grid(t0: float, t1: float, dt: float) -> np.ndarray:
+    """Output times from ``t0`` to ``t1`` [s] inclusive, step ``dt`` (``t_k = t0 + k dt``,
+    the last step shortened so ``t1`` is on the grid)."""
     n = int(np.floor((t1 - t0) / dt + 1e-9))
     t = t0 + dt * np.arange(n + 1)
     if t1 - t[-1] > 1e-9 * max(1.0, abs(t1)):
@@ -99,34 +122,113 @@ def _grid(t0: float, t1: float, dt: float) -> np.ndarray:
     return t
 
 
-def build_scenario(exp) -> Scenario:
-    """Derive a :class:`Scenario` from a validated experiment.
+def _event_times(model: CoupledModel, t_start: float, t_end: float, impulse) -> list[float]:
+    kin = model.kinematics
+    events = set()
+    if impulse is not None:
+        events.add(impulse.t)
+    xs = []
+    if model.bridge is not None:
+        xs += [0.0, model.bridge.params.L]          # a contact enters / leaves the span
+    if model.road is not None:
+        xs += [float(x) for x in model.road.breakpoints()]  # a kink or jump of the road
+    for xe in xs:
+        for j in range(model.nc):
+            te = kin.time_at(xe, j)
+            if t_start < te < t_end and not np.isclose(te, t_start) \
+                    and not np.isclose(te, t_end):
+                events.add(float(te))
+    return sorted(events)
+
+
+def check_sections(exp):
+    """Check an experiment's sections against each other (what a schema field cannot);
+    the loader runs this on every experiment. Returns the vehicle and bridge it built.
 
     Raises
     ------
     ConfigError
-        Time span empty, impulse outside it, or no end time where none can be derived.
+        A vehicle that cannot be built, initial values of unknown DOFs, an impulse on an
+        unknown contact or on one without a vehicle DOF, a basis not available for the
+        support, a vehicle longer than the span.
     """
     src = exp.source
     vc = exp.vehicle
-    vehicle = vc.build()
-    bridge = Bridge(exp.bridge.params()) if exp.bridge is not None else None
-    v = float(vc.speed)
+    try:
+        vehicle = vc.build()
+    except ValueError as exc:
+        raise ConfigError(str(exc), src, "vehicle") from None
+    names = set(vehicle.dofs) | {d + "_dot" for d in vehicle.dofs}
+    for key in vc.initial:
+        if key not in names:
+            allowed = ", ".join(sorted(names)) or "none (this vehicle has no DOFs)"
+            raise ConfigError(f"unknown DOF; allowed: {allowed}", src, f"vehicle.initial.{key}")
     offs = vehicle.offsets
-    omin = float(offs.min()) if offs.size else 0.0
-    span = float(offs.max() - omin) if offs.size else 0.0
-    x_ref0 = float(vc.x0) - omin  # x0 is the rear-most contact position
+    omin = float(offs.min())
+    span = float(offs.max() - omin)
+    bridge = None
+    if exp.bridge is not None:
+        from .physics.basis import BASES
+
+        b = exp.bridge
+        if (b.support, b.basis) not in BASES:
+            allowed = sorted(n for s, n in BASES if s == b.support)
+            raise ConfigError(f"basis {b.basis!r} not available for {b.support}; "
+                              f"allowed: {allowed}", src, "bridge.basis")
+        if span >= b.L:
+            raise ConfigError(f"vehicle length {span} m must be < bridge span L = {b.L} m",
+                              src, "vehicle")
+        bridge = Bridge(b.params())
+    ic = exp.events.impulse
+    if ic is not None:
+        contacts = [c.name for c in vehicle.contacts]
+        if ic.contact not in contacts:
+            raise ConfigError(f"unknown contact {ic.contact!r}; allowed: {contacts}", src,
+                              "events.impulse.contact")
+        if vehicle.contacts[contacts.index(ic.contact)].dof is None:
+            raise ConfigError(f"impulse on contact {ic.contact!r}, which has no vehicle DOF "
+                              "(a moving force); use a vehicle with DOFs", src,
+                              "events.impulse.contact")
+    return vehicle, bridge
+
+
+def build_scenario(exp) -> Scenario:
+    """Derive a :class:`Scenario` from a validated experiment: the coupled model, the time
+    span and output grid, the impulse time and the events.
+
+    Raises
+    ------
+    ConfigError
+        What :func:`check_sections` finds, an empty time span, no end time where none can
+        be derived, an impulse outside the run.
+    """
+    src = exp.source
+    vc = exp.vehicle
+    vehicle, bridge = check_sections(exp)
+    offs = vehicle.offsets
+    span = float(offs.max() - offs.min())
+    v = float(vc.speed)
+    x_ref0 = float(vc.x0) - float(offs.min())  # x0 is the rear-most contact position
+    road = exp.road.build() if exp.road is not None else None
+    model = CoupledModel(vehicle, bridge, v, x_ref0, gravity=exp.options.gravity,
+                         convective=exp.options.convective_terms, road=road)
 
     t_start = float(exp.time.t_start)
     if exp.time.t_end is not None:
-        t_end = float(exp.time.t_end)
+        t_end, end_key = float(exp.time.t_end), "time.t_end"
     elif bridge is not None:
         t_end = (bridge.params.L - span - vc.x0) / v  # front contact reaches x = L
+        end_key = "vehicle.x0"
+        if not t_end > t_start:
+            raise ConfigError(f"the front contact starts at x = {vc.x0 + span:g} m, beyond "
+                              f"the span L = {bridge.params.L:g} m, so the default end time "
+                              "(front contact at x = L) is before the start; set time.t_end",
+                              src, end_key)
     else:
         raise ConfigError("t_end is required when there is no bridge", src, "time.t_end")
     if not t_end > t_start:
-        raise ConfigError(f"time span is empty: t_end = {t_end:g} s <= t_start = {t_start:g} s",
-                          src, "time.t_end")
+        raise ConfigError(f"time span is empty: t_end = {t_end:g} s <= t_start = "
+                          f"{t_start:g} s", src, end_key)
     if exp.time.output_dt > t_end - t_start:
         raise ConfigError("output_dt is longer than the time span", src, "time.output_dt")
 
@@ -137,7 +239,7 @@ def build_scenario(exp) -> Scenario:
         if ic.t is not None:
             t_imp = float(ic.t)
         elif ic.x is not None:
-            t_imp = (float(ic.x) - (x_ref0 + offs[j])) / v
+            t_imp = model.kinematics.time_at(ic.x, j)
         elif bridge is not None:
             t_imp = (bridge.params.L / 2.0 - vc.x0 - span / 2.0) / v  # centre at mid-span
         else:
@@ -148,36 +250,9 @@ def build_scenario(exp) -> Scenario:
                               f"({t_start:g} s, {t_end:g} s)", src, "events.impulse")
         impulse = Impulse(t_imp, j, float(ic.I0))
 
-    events = set()
-    if impulse is not None:
-        events.add(impulse.t)
-    if bridge is not None:
-        L = bridge.params.L
-        for o in offs:
-            for xe in (0.0, L):  # contact enters / leaves the span
-                te = (xe - x_ref0 - o) / v
-                if t_start < te < t_end and not np.isclose(te, t_start) \
-                        and not np.isclose(te, t_end):
-                    events.add(float(te))
-    road = exp.road.build() if exp.road is not None else None
-    if road is not None:  # a contact reaching a kink or jump of the road profile
-        for xb in road.breakpoints():
-            for o in offs:
-                te = (float(xb) - x_ref0 - o) / v
-                if t_start < te < t_end and not np.isclose(te, t_start) \
-                        and not np.isclose(te, t_end):
-                    events.add(float(te))
-
-    u0 = np.zeros(vehicle.nv)
-    ud0 = np.zeros(vehicle.nv)
-    for i, d in enumerate(vehicle.dofs):
-        u0[i] = vc.initial.get(d, 0.0)
-        ud0[i] = vc.initial.get(d + "_dot", 0.0)
-
-    return Scenario(
-        exp=exp, vehicle=vehicle, bridge=bridge, speed=v, x_ref0=x_ref0,
-        t_start=t_start, t_end=t_end, t_out=_grid(t_start, t_end, exp.time.output_dt),
-        impulse=impulse, events=sorted(events), u0=u0, ud0=ud0,
-        gravity=exp.options.gravity, convective=exp.options.convective_terms,
-        road=road,
-    )
+    u0 = np.array([vc.initial.get(d, 0.0) for d in vehicle.dofs], dtype=float)
+    ud0 = np.array([vc.initial.get(d + "_dot", 0.0) for d in vehicle.dofs], dtype=float)
+    return Scenario(name=exp.name, model=model, t_start=t_start, t_end=t_end,
+                    t_out=output_grid(t_start, t_end, exp.time.output_dt), impulse=impulse,
+                    events=_event_times(model, t_start, t_end, impulse), u0=u0, ud0=ud0,
+                    source=src)

@@ -96,7 +96,8 @@ def convergence_study(exp, steps, algorithms, orders, reference, channels,
                 variant = with_overrides(exp, {"master.algorithm": alg, "master.step": h,
                                                "master.extrapolation": p})
                 try:
-                    res = run_cosim(build_scenario(variant), progress=False, fmu_dir=fmu_dir)
+                    res = run_cosim(build_scenario(variant), variant.master, fmu_dir=fmu_dir,
+                                    progress=False)
                     if not res.success:
                         raise VbfmuError(f"{alg}, order {p}, h = {h:g} s: {res.message}")
                     cmp = res.compare(reference, list(channels))

@@ -177,13 +177,12 @@ def vehicle_accelerations(scenario, result) -> np.ndarray:
     vehicle's equations of motion and the result's contact forces:
     ``M_v u'' = -K_v u - C_v u' + S^T (F - P)`` (F - P: the dynamic part of the contact
     force, the weight balancing the static deflection of the tires)."""
-    from ..physics.coupled import CoupledModel
 
     veh = scenario.vehicle
     nt = result.time.size
     if veh.nv == 0:
         return np.zeros((nt, 0))
-    model = CoupledModel.from_scenario(scenario)
+    model = scenario.model
     u = np.column_stack([result[f"vehicle.{d}"] for d in veh.dofs])
     ud = np.column_stack([result[f"vehicle.{d}_dot"] for d in veh.dofs])
     F = np.column_stack([result[f"contact.{c.name}.F"] for c in veh.contacts])

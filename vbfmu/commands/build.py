@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     sc = build_scenario(exp)
     out = Path(args.out)
     before = {p: fmu_key(p) for p in out.glob("*.fmu")} if out.is_dir() else {}
-    fmus = ensure_fmus(sc, out, force=args.force)
+    fmus = ensure_fmus(sc, out, force=args.force, step=exp.master.step)
     for role, path in fmus.items():
         if path is None:
             continue

@@ -10,6 +10,7 @@ channel names or shell patterns such as ``vehicle.*``).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -77,10 +78,11 @@ def run(args: argparse.Namespace) -> int:
     exp = overridden(load_experiment(args.experiment), args)
     sc = build_scenario(exp)
     out = Path(args.out) if args.out else Path("results") / sc.name / "compare"
-    ref = solve_monolithic(sc, rtol=args.rtol, atol=args.atol)
+    ref = solve_monolithic(sc, exp.monolithic, rtol=args.rtol, atol=args.atol)
     if not ref.success:
         raise VbfmuError(f"monolithic solver {ref.status}: {ref.message}")
-    cos = run_cosim(sc, progress=False if args.quiet else None, fmu_dir=args.fmu_dir)
+    cos = run_cosim(sc, exp.master, fmu_dir=args.fmu_dir,
+                    progress=False if args.quiet else None)
     if not cos.success:
         raise VbfmuError(f"co-simulation {cos.status}: {cos.message}")
     cmp = compare_results(cos, ref, exp.compare.tolerance, exp.source)
@@ -100,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
               f"{r['rel_peak']:>11.2e}{r['rel_l2']:>11.2e}{t:>11}  {verdict}")
     out.mkdir(parents=True, exist_ok=True)
     files = [write_json(out / "compare.json", {
-        "experiment": sc.name, "source": exp.source, "master": m.model_dump(),
+        "experiment": sc.name, "source": exp.source, "master": dataclasses.asdict(m),
         "monolithic": ref.info.get("error_control"),
         "wall_time_s": {"cosim": cos.info.get("wall_time_s"),
                         "monolithic": ref.info.get("wall_time_s")},

@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
                           exp.source, "master.step")
     algorithms = args.algorithms or [exp.master.algorithm]
     sc = build_scenario(exp)
-    ref = solve_monolithic(sc, rtol=args.rtol, atol=args.atol)
+    ref = solve_monolithic(sc, exp.monolithic, rtol=args.rtol, atol=args.atol)
     if not ref.success:
         raise VbfmuError(f"monolithic reference {ref.status}: {ref.message}")
     names = list(ref.channels)

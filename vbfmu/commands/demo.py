@@ -62,11 +62,11 @@ def run(args: argparse.Namespace) -> int:
         exp = load_experiment(path)
         sc = build_scenario(exp)
         t0 = time.perf_counter()
-        fmus = ensure_fmus(sc, out_dir=args.fmu_dir)
+        fmus = ensure_fmus(sc, out_dir=args.fmu_dir, step=exp.master.step)
         t_build = time.perf_counter() - t0
         print(f"{sc.name}: FMUs {', '.join(str(p) for p in fmus.values() if p)} "
               f"({t_build:.1f} s)")
-        result = run_cosim(sc, progress=None, fmu_dir=args.fmu_dir, fmus=fmus)
+        result = run_cosim(sc, exp.master, fmus=fmus)
         d = out / sc.name
         write_run(result, sc, d, plots=not args.no_plots)
         m = exp.master

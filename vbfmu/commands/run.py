@@ -52,7 +52,8 @@ def run(args: argparse.Namespace) -> int:
     if solver == "monolithic":
         from ..monolithic import solve_monolithic
 
-        result = solve_monolithic(scenario, rtol=args.rtol, atol=args.atol, method=args.method)
+        result = solve_monolithic(scenario, exp.monolithic, rtol=args.rtol, atol=args.atol,
+                                  method=args.method)
     else:
         if any(v is not None for v in (args.rtol, args.atol, args.method)):
             raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
@@ -62,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
         except ImportError as exc:
             raise VbfmuError(f"co-simulation solver not available ({exc}); "
                              "use --solver monolithic") from None
-        result = run_cosim(scenario, progress=False if args.quiet else None)
+        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None)
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
     paths = write_run(result, scenario, out, plots=not args.no_plots)

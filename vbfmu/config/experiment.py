@@ -12,6 +12,8 @@ from typing import Annotated, Literal
 
 from pydantic import Field, create_model, model_validator
 
+from ..cosim.settings import MasterSettings
+from ..monolithic.settings import MethodName, MonolithicSettings
 from .bridge import BridgeConfig
 from .common import Finite, NonNegative, Positive, Strict
 from .roads import (
@@ -100,7 +102,7 @@ class SweepConfig(Strict):
                                         "in fundamental periods 1/f1 of the bridge [-]")
     points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
                                    "shortest natural period (bridge model, vehicle)")
-    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "LSODA"
+    method: MethodName = Field("LSODA", description="integration method (as monolithic.method)")
     rtol: Positive = Field(1e-8, lt=1.0)
     atol: Positive = Field(1e-12)
 
@@ -145,25 +147,6 @@ class TimeConfig(Strict):
     output_dt: Positive = Field(0.01, description="output grid step [s]")
 
 
-class MonolithicConfig(Strict):
-    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "DOP853"
-    rtol: Positive = Field(1e-9, lt=1.0)
-    atol: Positive = Field(1e-12)
-
-
-class MasterConfig(Strict):
-    """Co-simulation master settings (see vbfmu.cosim)."""
-
-    algorithm: Literal["gauss-seidel", "jacobi", "iterative"] = Field(
-        "gauss-seidel", description="coupling algorithm (vbfmu.cosim.ALGORITHMS)")
-    step: Positive = Field(1e-3, description="communication step h [s]")
-    extrapolation: int = Field(1, ge=0, le=2, description="input extrapolation order")
-    iterations: int = Field(3, ge=1, le=100, description="max iterations (iterative scheme)")
-    iteration_tol: Positive = Field(1e-10, description="relative fixed-point tolerance")
-    use_rates: bool = Field(True, description="extrapolate with the rates the FMUs output "
-                            "(false: finite differences of past outputs)")
-
-
 class CompareConfig(Strict):
     """Tolerances for ``vbfmu compare``: max abs error relative to the channel's peak.
 
@@ -193,8 +176,10 @@ class Experiment(Strict):
     frequency_response: FrequencyResponseConfig | None = None
     sweep: SweepConfig | None = None
     solver: Literal["cosim", "monolithic"] = "cosim"
-    monolithic: MonolithicConfig = MonolithicConfig()
-    master: MasterConfig = MasterConfig()
+    monolithic: MonolithicSettings = Field(default_factory=MonolithicSettings,
+                                           description="monolithic solver settings")
+    master: MasterSettings = Field(default_factory=MasterSettings,
+                                   description="co-simulation master settings")
     compare: CompareConfig = CompareConfig()
     output_channels: list[str] | None = Field(None, description="channel patterns to keep")
 

@@ -39,7 +39,7 @@ def _tags() -> set[str]:
 def _message(err: dict) -> str:
     kind = err.get("type", "")
     ctx = err.get("ctx") or {}
-    if kind == "extra_forbidden":
+    if kind in ("extra_forbidden", "unexpected_keyword_argument"):
         return "unknown key"
     if kind == "missing":
         return "required value missing"
@@ -79,9 +79,9 @@ def validate_experiment(data, source: str = "<experiment>") -> Experiment:
     exp = exp.model_copy(update={"source": source})
     if exp.name is None:
         exp = exp.model_copy(update={"name": Path(source).stem})
-    from .checks import check_experiment
+    from ..scenario import check_sections
 
-    check_experiment(exp)
+    check_sections(exp)  # the sections against each other (raises ConfigError)
     return exp
 
 

@@ -21,7 +21,8 @@ import contextlib
 from pathlib import Path
 
 from .algorithms import ALGORITHMS, Algorithm, make_algorithm, register
-from .master import Master, MasterSettings, communication_points
+from .master import Master, communication_points
+from .settings import MasterSettings
 from .slave import FmuSlave, SlaveBase, live_slaves
 
 __all__ = ["ALGORITHMS", "Algorithm", "FmuSlave", "Master", "MasterSettings", "SlaveBase",
@@ -79,8 +80,8 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     return vehicle, ground, vstart, gstart
 
 
-def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None,
-              backend: str = "pythonfmu", settings: MasterSettings | None = None, wrap=None):
+def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str = "pythonfmu",
+              fmu_dir="fmus", fmus=None, progress=None, wrap=None):
     """Run ``scenario`` by co-simulation of its vehicle and bridge FMUs.
 
     Parameters
@@ -97,7 +98,8 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None,
         FMU backend (:data:`vbfmu.fmu.BACKENDS`), or ``"inprocess"`` for the same models
         without FMU packaging.
     settings : MasterSettings, optional
-        Default: from ``scenario.exp.master``.
+        Master settings (default: ``MasterSettings()``; an experiment's are
+        ``exp.master``).
     wrap : callable, optional
         ``wrap(role, slave) -> slave`` applied to both units (fault injection, timing).
 
@@ -117,9 +119,8 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None,
     ConfigError
         Master settings that do not fit the run.
     """
-    exp = getattr(scenario, "exp", None)
     if settings is None:
-        settings = MasterSettings.from_config(getattr(exp, "master", None))
+        settings = MasterSettings()
     with contextlib.ExitStack() as stack:
         vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, backend,
                                                      settings.step)
@@ -133,5 +134,6 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None,
         p = getattr(unit, "path", None)
         return str(Path(p)) if p is not None else None
 
+    result.info["backend"] = backend if fmus is None else "given FMU files"
     result.info["fmus"] = {"vehicle": path_of(vehicle), "ground": path_of(ground)}
     return result

@@ -20,13 +20,13 @@ import signal
 import sys
 import threading
 import time as _time
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import ConfigError, CouplingError, FmuCallError, UnstableStepError
 from .algorithms import make_algorithm
 from .coupling import Coupling
+from .settings import MasterSettings
 
 # kinds of communication point (bit flags)
 RESET = 1      # restart the input histories here
@@ -35,43 +35,6 @@ STOP = 4       # the run cannot go past this point (a contact leaves the ground)
 
 #: grid points closer than this fraction of h to an event are moved onto it
 MERGE = 1e-6
-
-
-@dataclass
-class MasterSettings:
-    """Master settings (the experiment's ``master`` section).
-
-    Parameters
-    ----------
-    algorithm : str
-        ``"jacobi"``, ``"gauss-seidel"`` or ``"iterative"``.
-    step : float
-        Communication step h [s].
-    extrapolation : int
-        Input extrapolation order 0, 1 or 2.
-    iterations : int
-        Maximum passes per step of the iterative scheme.
-    iteration_tol : float
-        Relative change of the coupling signals that ends an iteration.
-    use_rates : bool
-        Extrapolate with the rates the FMUs output (else finite differences).
-    """
-
-    algorithm: str = "gauss-seidel"
-    step: float = 1e-3
-    extrapolation: int = 1
-    iterations: int = 3
-    iteration_tol: float = 1e-10
-    use_rates: bool = True
-
-    @classmethod
-    def from_config(cls, cfg) -> MasterSettings:
-        if cfg is None:
-            return cls()
-        return cls(algorithm=cfg.algorithm, step=float(cfg.step),
-                   extrapolation=int(cfg.extrapolation), iterations=int(cfg.iterations),
-                   iteration_tol=float(cfg.iteration_tol),
-                   use_rates=bool(getattr(cfg, "use_rates", True)))
 
 
 def communication_points(t0: float, t_end: float, h: float, events=(), outputs=(),
@@ -301,10 +264,6 @@ class Master:
                  settings: MasterSettings, progress=None):
         self.sc = scenario
         self.settings = s = settings
-        if s.extrapolation not in (0, 1, 2):
-            raise ConfigError(f"extrapolation order must be 0, 1 or 2, got {s.extrapolation}",
-                              scenario.exp.source if scenario.exp else None,
-                              "master.extrapolation")
         self.vehicle, self.ground = vehicle, ground
         self.vehicle_start, self.ground_start = vehicle_start, ground_start
         n = scenario.bridge.n if scenario.bridge is not None else 0
@@ -313,11 +272,7 @@ class Master:
         opts = {}
         if s.algorithm == "iterative":
             opts = {"max_iter": s.iterations, "tol": s.iteration_tol}
-        try:
-            self.algorithm = make_algorithm(s.algorithm, self.coupling, **opts)
-        except ValueError as exc:
-            raise ConfigError(str(exc), scenario.exp.source if scenario.exp else None,
-                              "master.algorithm") from None
+        self.algorithm = make_algorithm(s.algorithm, self.coupling, **opts)
         self.progress = progress
         self._build_points()
         window = int(min(32, max(1, (len(self.tc) - 1) // 256)))
@@ -329,14 +284,11 @@ class Master:
         if h > sc.t_end - sc.t_start:
             raise ConfigError(f"communication step {h:g} s is longer than the run "
                               f"({sc.t_end - sc.t_start:g} s)",
-                              sc.exp.source if sc.exp else None, "master.step")
+                              sc.source, "master.step")
         events = [(float(t), RESET) for t in sc.events]
         imp = sc.impulse
         self.impulse_vec = None
         if imp is not None:
-            if sc.vehicle.contacts[imp.contact].dof is None:
-                raise ConfigError("the impulse acts on a contact without a vehicle DOF",
-                                  sc.exp.source if sc.exp else None, "events.impulse")
             events.append((float(imp.t), RESET | IMPULSE))
             self.impulse_vec = np.zeros(sc.vehicle.nc)
             self.impulse_vec[imp.contact] = imp.I0

@@ -55,8 +55,6 @@ class FmuSpec:
 
 
 def _default_experiment(scenario, step: float | None) -> dict:
-    if step is None:
-        step = getattr(getattr(getattr(scenario, "exp", None), "master", None), "step", None)
     de = {"start_time": float(scenario.t_start), "stop_time": float(scenario.t_end)}
     if step is not None:
         de["step_size"] = float(step)

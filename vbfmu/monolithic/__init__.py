@@ -1,5 +1,7 @@
 """The monolithic (reference) coupled vehicle-bridge solver."""
 
-from .solver import METHODS, Trajectory, integrate, segments, solve_monolithic
+from .settings import METHODS, MonolithicSettings
+from .solver import Trajectory, integrate, segments, solve_monolithic
 
-__all__ = ["METHODS", "Trajectory", "integrate", "segments", "solve_monolithic"]
+__all__ = ["METHODS", "MonolithicSettings", "Trajectory", "integrate", "segments",
+           "solve_monolithic"]

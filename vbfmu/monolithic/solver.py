@@ -9,50 +9,19 @@ velocities jump by ``M_a^-1 Q``). States on an event time are reported *after* t
 
 from __future__ import annotations
 
+import dataclasses
 import time as _time
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import DOP853, LSODA, RK45, Radau, odeint
+from scipy.integrate import odeint
 
 from ..channels import make_channels
-from ..errors import ConfigError
 from ..physics.contact import on_span
-from ..physics.coupled import CoupledModel, ModalSystem
+from ..physics.coupled import ModalSystem
 from ..results import SimulationResult
-
-METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
-
-
-def _check(scenario, rtol, atol, method):
-    src = getattr(scenario.exp, "source", None)
-    if method not in METHODS:
-        raise ConfigError(f"unknown method {method!r}; allowed: {sorted(METHODS)}", src,
-                          "monolithic.method")
-    if not (0.0 < rtol < 1.0):
-        raise ConfigError(f"rtol must be in (0, 1), got {rtol!r}", src, "monolithic.rtol")
-    if not (atol > 0.0 and np.isfinite(atol)):
-        raise ConfigError(f"atol must be > 0, got {atol!r}", src, "monolithic.atol")
-    if not scenario.speed > 0:
-        raise ConfigError(f"speed must be > 0 m/s, got {scenario.speed!r}", src,
-                          "vehicle.speed")
-    veh = scenario.vehicle
-    if scenario.bridge is not None and veh.nc:
-        span = float(veh.offsets.max() - veh.offsets.min())
-        if span >= scenario.bridge.params.L:
-            raise ConfigError(f"vehicle length {span} m must be < bridge span "
-                              f"L = {scenario.bridge.params.L} m", src, "vehicle")
-    imp = scenario.impulse
-    if imp is not None:
-        if veh.contacts[imp.contact].dof is None:
-            raise ConfigError(f"impulse on contact {veh.contacts[imp.contact].name!r}, which "
-                              "has no vehicle DOF (a moving force); use a vehicle with DOFs",
-                              src, "events.impulse.contact")
-        if not (scenario.t_start < imp.t < scenario.t_end):
-            raise ConfigError(f"impulse time {imp.t:g} s lies outside the run "
-                              f"({scenario.t_start:g} s, {scenario.t_end:g} s)", src,
-                              "events.impulse")
+from .settings import MonolithicSettings, method_class
 
 
 def segments(scenario) -> list[tuple[float, float]]:
@@ -88,21 +57,23 @@ class Trajectory:
     info: dict = field(default_factory=dict)
 
 
-def _settings(scenario, rtol, atol, method):
-    cfg = getattr(scenario.exp, "monolithic", None)
-    rtol = float(rtol if rtol is not None else (cfg.rtol if cfg is not None else 1e-9))
-    atol = float(atol if atol is not None else (cfg.atol if cfg is not None else 1e-12))
-    method = method if method is not None else (cfg.method if cfg is not None else "DOP853")
-    _check(scenario, rtol, atol, method)
-    return rtol, atol, method
+def resolve_settings(settings: MonolithicSettings | None = None, **overrides
+                     ) -> MonolithicSettings:
+    """``settings`` (default :class:`MonolithicSettings`) with the overrides that are not
+    None (``rtol``, ``atol``, ``method``), validated."""
+    base = settings if settings is not None else MonolithicSettings()
+    upd = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(base, **upd) if upd else base
 
 
-def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
+def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None, atol=None,
+              method=None) -> Trajectory:
     """Integrate the coupled equations of ``scenario``; the states behind
-    :func:`solve_monolithic` (same arguments, same errors)."""
-    rtol, atol, method = _settings(scenario, rtol, atol, method)
+    :func:`solve_monolithic` (same arguments)."""
+    settings = resolve_settings(settings, rtol=rtol, atol=atol, method=method)
+    rtol, atol, method = settings.rtol, settings.atol, settings.method
     wall0 = _time.perf_counter()
-    model = CoupledModel.from_scenario(scenario)
+    model = scenario.model
     system = ModalSystem(model)
     N = system.N
     t_out = np.asarray(scenario.t_out, dtype=float)
@@ -115,7 +86,7 @@ def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
     imp = scenario.impulse
     status, message = "success", "integration finished"
     filled = 0  # number of output samples written
-    solver_cls = METHODS[method]
+    solver_cls = method_class(method)
     L = scenario.bridge.params.L if scenario.bridge is not None else None
 
     try:
@@ -168,24 +139,28 @@ def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
     return Trajectory(t_out[keep], q, qd, u, ud, status, message, counters, info)
 
 
-def solve_monolithic(scenario, rtol=None, atol=None, method=None) -> SimulationResult:
+def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rtol=None,
+                     atol=None, method=None) -> SimulationResult:
     """Solve the coupled vehicle-bridge problem of ``scenario`` in one adaptive integration.
 
     Parameters
     ----------
     scenario : vbfmu.scenario.Scenario
         The run; ``bridge=None`` puts the vehicle on a rigid road.
+    settings : MonolithicSettings, optional
+        Method and tolerances (default ``MonolithicSettings()``; an experiment's are
+        ``exp.monolithic``).
     rtol, atol : float, optional
-        Relative and absolute tolerance of the local error control (scipy's weighted RMS
-        norm of ``err_i / (atol_i + rtol |z_i|)``). Defaults: ``scenario.exp.monolithic``.
+        Override the settings' relative and absolute tolerance of the local error control
+        (scipy's weighted RMS norm of ``err_i / (atol_i + rtol |z_i|)``).
         The state is ``[eta, eta', u, u']`` with ``eta`` the bridge's mass-normalized modal
         coordinates; ``atol`` is in physical units (m, m/s on the bridge basis coordinates
         q and the vehicle DOFs) and mapped onto eta by
         :meth:`~vbfmu.physics.coupled.ModalSystem.atol_vector`.
     method : str, optional
-        ``"DOP853"`` (default), ``"RK45"``, ``"Radau"`` (scipy ``OdeSolver`` classes,
-        dense output onto the grid) or ``"LSODA"`` (ODEPACK driven from Fortran through
-        ``scipy.integrate.odeint``: the fastest for small systems).
+        Override the settings' method: ``"DOP853"``, ``"RK45"``, ``"Radau"`` (scipy
+        ``OdeSolver`` classes, dense output onto the grid) or ``"LSODA"`` (ODEPACK driven
+        from Fortran through ``scipy.integrate.odeint``: the fastest for small systems).
 
     Returns
     -------
@@ -198,11 +173,11 @@ def solve_monolithic(scenario, rtol=None, atol=None, method=None) -> SimulationR
 
     Raises
     ------
-    ConfigError
-        Bad input: unknown method, tolerance out of range, speed <= 0, vehicle longer than
-        the span, impulse outside the run or on a contact without a DOF.
+    ValueError
+        An override out of range (unknown method, tolerance out of range); the scenario
+        itself was checked when it was built.
     """
-    tr = integrate(scenario, rtol, atol, method)
+    tr = integrate(scenario, settings, rtol=rtol, atol=atol, method=method)
     channels = make_channels(scenario, tr.t, tr.q, tr.qd, tr.u, tr.ud)
     return SimulationResult(tr.t, channels, solver="monolithic", status=tr.status,
                             message=tr.message, counters=tr.counters, info=tr.info)

@@ -82,12 +82,6 @@ class CoupledModel:
         self.S = vehicle.contact_selector()
         self.P = self.tyres.F0
 
-    @classmethod
-    def from_scenario(cls, scenario) -> CoupledModel:
-        """Build from a :class:`vbfmu.scenario.Scenario` (duck-typed: no import)."""
-        return cls(scenario.vehicle, scenario.bridge, scenario.speed, scenario.x_ref0,
-                   scenario.gravity, scenario.convective, scenario.road)
-
     # -- contacts ------------------------------------------------------------------------
     def positions(self, t) -> np.ndarray:
         """Contact positions x_j(t) [m]: shape (nc,), or (nt, nc) for times (nt,)."""
