@@ -22,6 +22,7 @@ test: $(STAMP) lint
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
+	$(BIN)/mypy --follow-imports=silent --ignore-missing-imports vbfmu/api.py vbfmu/results.py vbfmu/vehicles.py
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run_all.py

@@ -1,14 +1,47 @@
 """vbfmu: vehicle-bridge interaction and vehicle vibration on FMI 2.0 co-simulation.
 
+The Python entry points (see :mod:`vbfmu.api`)::
+
+    import vbfmu
+    res = vbfmu.simulate("experiments/seed_bridge.yaml")        # co-simulation of FMUs
+    ref = vbfmu.simulate("experiments/seed_bridge.yaml", solver="monolithic")
+    res.to_csv("results.csv"); res.plot()
+
 Layout
 ------
-physics/   numpy-only physics, defined once; bundled into the FMUs, used by the
-           monolithic solver and by the analyses.
-config/    experiment YAML schema and loader (validated before any work).
-halfcar/   seed Task 1: symbolic derivation, modal analysis, frequency response.
-monolithic/ reference solver of the coupled vehicle-bridge system.
-cosim/     FMI co-simulation master on fmpy.
-fmu/       the pythonfmu build step.
+physics/     numpy-only physics, defined once; bundled into the FMUs, used by the
+             monolithic solver and by the analyses.
+vehicles.py  the vehicle registry (one definition per type; the types are in models/).
+config/      experiment YAML schema (generated from the registries) and loader.
+scenario.py  an experiment as physics objects, time span and events.
+monolithic/  reference solver of the coupled system.
+cosim/       FMI co-simulation master on fmpy.
+fmu/         the FMU models and their build (pythonfmu).
+analysis/    modal analysis, FRF, comfort, sweeps, comparisons; halfcar/ the seed's
+             Lagrange derivation; plots/ the figures; commands/ the CLI.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
+
+__version__ = "0.2.0"
+
+__all__ = ["VEHICLES", "Experiment", "SimulationResult", "__version__", "build_fmus",
+           "build_vehicle", "compare", "load_experiment", "register_vehicle", "simulate"]
+
+_LAZY = {
+    "simulate": "vbfmu.api", "load_experiment": "vbfmu.api", "build_fmus": "vbfmu.api",
+    "compare": "vbfmu.api", "SimulationResult": "vbfmu.results",
+    "Experiment": "vbfmu.config.experiment", "VEHICLES": "vbfmu.vehicles",
+    "register_vehicle": "vbfmu.vehicles", "build_vehicle": "vbfmu.vehicles",
+}
+
+
+def __getattr__(name: str):
+    """The public API, imported on first use (``import vbfmu`` stays light)."""
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'vbfmu' has no attribute {name!r}")

@@ -48,6 +48,8 @@ class SimulationResult:
     message: str = ""
     counters: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    #: the :class:`~vbfmu.scenario.Scenario` the result was computed for (when known)
+    scenario: object = field(default=None, repr=False, compare=False)
 
     def __post_init__(self):
         if self.status not in STATUSES:
@@ -127,18 +129,54 @@ class SimulationResult:
             **self.info,
         }
 
+    def to_csv(self, path) -> Path:
+        """Write the channels as CSV (``time`` first; a result that did not succeed
+        starts with a ``# status: ...`` line), atomically. The ``results.csv`` of a run."""
+        header = ",".join(["time", *self.channels])
+        data = np.column_stack([self.time, *self.channels.values()]) if self.channels else \
+            self.time[:, None]
+        path = Path(path)
+        with atomic_write(path) as fh:
+            if self.status != "success":
+                fh.write(f"# status: {self.status}: {self.message}\n")
+            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.12e")
+        return path
+
+    def to_dataframe(self):
+        """The channels as a ``pandas.DataFrame`` indexed by time (needs pandas)."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_dataframe needs pandas: pip install pandas") from None
+        df = pd.DataFrame(self.channels, index=pd.Index(self.time, name="time"))
+        df.attrs.update(solver=self.solver, status=self.status, message=self.message)
+        return df
+
+    def plot(self, out_dir=None, channels=None):
+        """Figures of the result.
+
+        Parameters
+        ----------
+        out_dir : path-like, optional
+            Write the run's figures there (as ``vbfmu run`` does; needs the scenario) and
+            return their paths. Without it, return one matplotlib Figure of ``channels``.
+        channels : list of str, optional
+            Channels of the figure (default: the vehicle DOFs and ``bridge.w_mid``).
+        """
+        from .plots.crossing import plot_channels, plot_run
+
+        if out_dir is not None:
+            if self.scenario is None:
+                raise ValueError("plot(out_dir) needs the scenario (results of "
+                                 "vbfmu.simulate carry it)")
+            return plot_run(self, self.scenario, out_dir)
+        return plot_channels(self, channels)
+
     def write(self, out_dir) -> tuple[Path, Path]:
         """Write ``results.csv`` and ``summary.json`` into ``out_dir`` atomically."""
         d = Path(out_dir)
         d.mkdir(parents=True, exist_ok=True)
-        header = ",".join(["time", *self.channels])
-        data = np.column_stack([self.time, *self.channels.values()]) if self.channels else \
-            self.time[:, None]
-        csv_path = d / "results.csv"
-        with atomic_write(csv_path) as fh:
-            if self.status != "success":
-                fh.write(f"# status: {self.status}: {self.message}\n")
-            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.12e")
+        csv_path = self.to_csv(d / "results.csv")
         json_path = d / "summary.json"
         write_json(json_path, self.summary())
         return csv_path, json_path

@@ -124,7 +124,7 @@ class VehicleType:
     body_dof: str | Callable[[Any], str | None] | None = None
     angular_dofs: tuple[str, ...] | Callable[[Any], tuple[str, ...]] = ()
     sketch: str = ""
-    structure: type | None = None
+    structure: Any = None
     module: str = field(default="", compare=False)
 
     # -- derived facts ---------------------------------------------------------------

@@ -111,7 +111,8 @@ def run(args: argparse.Namespace) -> int:
         plot_names = [r["channel"] for r in rows if r["tolerance"] is not None] or \
             [r["channel"] for r in rows
              if r["channel"].startswith("vehicle.") or r["channel"] == "bridge.w_mid"][:6]
-        files.append(plot_overlay(cos, ref, plot_names, out / "compare.png", tol, head))
+        files.append(plot_overlay(cos, ref, plot_names, out / "compare.png", tol, head,
+                                  sc.vehicle.dof_units))
     print("wrote " + ", ".join(str(f) for f in files))
     worst = cmp.worst()
     if worst is not None:

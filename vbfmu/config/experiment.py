@@ -13,6 +13,7 @@ from typing import Annotated, Literal
 from pydantic import Field, create_model, model_validator
 
 from ..cosim.settings import MasterSettings
+from ..fmu.settings import FmuSettings
 from ..monolithic.settings import MethodName, MonolithicSettings
 from .bridge import BridgeConfig
 from .common import Finite, NonNegative, Positive, Strict
@@ -180,6 +181,7 @@ class Experiment(Strict):
                                            description="monolithic solver settings")
     master: MasterSettings = Field(default_factory=MasterSettings,
                                    description="co-simulation master settings")
+    fmu: FmuSettings = Field(default_factory=FmuSettings, description="FMU backend")
     compare: CompareConfig = CompareConfig()
     output_channels: list[str] | None = Field(None, description="channel patterns to keep")
 

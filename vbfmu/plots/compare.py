@@ -10,7 +10,8 @@ from ._pyplot import pyplot
 from .units import channel_label
 
 
-def plot_overlay(cos, ref, names, path, tol=None, title: str = "") -> Path:
+def plot_overlay(cos, ref, names, path, tol=None, title: str = "",
+                 dof_units: dict | None = None) -> Path:
     """Co-simulation over monolithic per channel (left) and the error / peak (right).
 
     Parameters
@@ -24,6 +25,8 @@ def plot_overlay(cos, ref, names, path, tol=None, title: str = "") -> Path:
         Channel -> tolerance (error / peak), drawn as a dotted line.
     title : str
         Figure title (experiment and settings).
+    dof_units : dict, optional
+        The vehicle's DOF units (angles in rad) for the axis labels.
     """
     plt = pyplot()
     tol = tol or {}
@@ -34,7 +37,7 @@ def plot_overlay(cos, ref, names, path, tol=None, title: str = "") -> Path:
         r = np.interp(cos.time, ref.time, ref[k])
         ax[0].plot(ref.time, ref[k], "k-", lw=1.6, label="monolithic")
         ax[0].plot(cos.time, cos[k], "C1--", lw=1.0, label="co-simulation")
-        ax[0].set_ylabel(channel_label(k))
+        ax[0].set_ylabel(channel_label(k, dof_units))
         peak = float(np.max(np.abs(ref[k]))) or 1.0
         e = np.abs(cos[k] - r) / peak
         pos = e[e > 0]

@@ -54,26 +54,39 @@ def plot_deflection_snapshots(result, scenario, path, k: int = 6, nx: int = 401)
     return Path(path)
 
 
+def _mark_events(ax, scenario):
+    if scenario.impulse is not None:
+        ax.axvline(scenario.impulse.t, color="r", ls="--", lw=0.8, label="impulse")
+
+
 def plot_vehicle_response(result, scenario, path) -> Path:
     """Displacements and velocities of every vehicle DOF vs time (seed Figs. 6, 7: front
-    and rear of the car); the impulse time is marked."""
+    and rear of the car); translations [mm, m/s] and angles [mrad, rad/s] on their own
+    axes; the impulse time is marked."""
     plt = pyplot()
-    dofs = scenario.vehicle.dofs
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    veh = scenario.vehicle
     labels = _dof_labels(scenario)
-    for d in dofs:
-        axes[0].plot(result.time, 1e3 * result[f"vehicle.{d}"], label=labels.get(d, d))
-        axes[1].plot(result.time, result[f"vehicle.{d}_dot"], label=labels.get(d, d))
-    for ax in axes:
-        if scenario.impulse is not None:
-            ax.axvline(scenario.impulse.t, color="r", ls="--", lw=0.8, label="impulse")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    axes[0].set_ylabel("displacement [mm]")
-    axes[1].set_ylabel("velocity [m/s]")
-    axes[1].set_xlabel("t [s]")
+    lin = [d for d in veh.dofs if veh.dof_units.get(d, "m") != "rad"]
+    ang = [d for d in veh.dofs if veh.dof_units.get(d, "m") == "rad"]
+    groups = [(g, u) for g, u in ((lin, "m"), (ang, "rad")) if g]
+    fig, axes = plt.subplots(2, len(groups), figsize=(8 if len(groups) == 1 else 12, 5.5),
+                             sharex=True, squeeze=False)
+    for col, (dofs, unit) in enumerate(groups):
+        top, bottom = axes[0][col], axes[1][col]
+        for d in dofs:
+            top.plot(result.time, 1e3 * result[f"vehicle.{d}"], label=labels.get(d, d))
+            bottom.plot(result.time, result[f"vehicle.{d}_dot"], label=labels.get(d, d))
+        big = "mm" if unit == "m" else "mrad"
+        top.set_ylabel(f"{'displacement' if unit == 'm' else 'angle'} [{big}]")
+        bottom.set_ylabel(f"{'velocity' if unit == 'm' else 'angular velocity'} "
+                          f"[{unit}/s]")
+        bottom.set_xlabel("time [s]")
+        for ax in (top, bottom):
+            _mark_events(ax, scenario)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
     title = "vehicle response" + (" with impulse" if scenario.impulse is not None else "")
-    axes[0].set_title(f"{scenario.name}: {title}")
+    fig.suptitle(f"{scenario.name}: {title}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -81,25 +94,59 @@ def plot_vehicle_response(result, scenario, path) -> Path:
 
 
 def plot_contacts(result, scenario, path) -> Path:
-    """Mid-span deflection, ground displacement under each contact and contact forces."""
+    """Ground motion under each contact (bridge deflection plus road, and the mid-span
+    deflection with a bridge) and the contact forces."""
     plt = pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     if scenario.bridge is not None:
-        axes[0].plot(result.time, 1e3 * result["bridge.w_mid"], "k", label="w(L/2)")
+        axes[0].plot(result.time, 1e3 * result["bridge.w_mid"], "k", label="deflection w(L/2)")
+    what = "ground" if scenario.bridge is None else "deck + road" \
+        if scenario.road is not None else "deflection"
     for c in scenario.vehicle.contacts:
-        axes[0].plot(result.time, 1e3 * result[f"contact.{c.name}.w"], label=f"w under {c.name}")
+        axes[0].plot(result.time, 1e3 * result[f"contact.{c.name}.w"],
+                     label=f"{what} under {c.name}")
         axes[1].plot(result.time, 1e-3 * result[f"contact.{c.name}.F"], label=c.name)
-    axes[0].set_ylabel("w [mm]")
+    axes[0].set_ylabel("ground displacement [mm]" if scenario.bridge is None
+                       else "displacement [mm]")
     axes[1].set_ylabel("contact force F [kN]")
-    axes[1].set_xlabel("t [s]")
+    axes[1].set_xlabel("time [s]")
     for ax in axes:
+        _mark_events(ax, scenario)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    axes[0].set_title(f"{scenario.name}: deflection and contact forces")
+    head = "road under the contacts" if scenario.bridge is None else "deflection"
+    axes[0].set_title(f"{scenario.name}: {head} and contact forces")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
+
+
+def plot_channels(result, channels=None):
+    """One matplotlib Figure of ``channels`` against time, one axis each (default: the
+    vehicle DOFs and ``bridge.w_mid``); for a quick look (``SimulationResult.plot()``)."""
+    from .units import channel_label
+
+    plt = pyplot()
+    if channels is None:
+        channels = [k for k in result.channels
+                    if k.startswith("vehicle.") and not k.endswith("_dot")]
+        channels += [k for k in ("bridge.w_mid",) if k in result.channels]
+    missing = [c for c in channels if c not in result.channels]
+    if missing:
+        raise KeyError(f"no channel {missing[0]!r}; channels: {', '.join(result.channels)}")
+    sc = getattr(result, "scenario", None)
+    units = sc.vehicle.dof_units if sc is not None else None
+    n = max(1, len(channels))
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.9 * n + 0.8), sharex=True, squeeze=False)
+    for ax, k in zip(axes[:, 0], channels, strict=False):
+        ax.plot(result.time, result[k], lw=1.0)
+        ax.set_ylabel(channel_label(k, units), fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{result.solver}: {result.status}", fontsize=9)
+    fig.tight_layout()
+    return fig
 
 
 def animate_crossing(result, scenario, path, frames: int = 60, nx: int = 201,

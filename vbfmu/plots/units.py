@@ -1,29 +1,22 @@
-"""Axis labels with SI units for result channels and vehicle DOFs."""
+"""Axis labels with SI units for result channels."""
 
 from __future__ import annotations
 
-#: DOF name prefixes that are angles
-ANGULAR_PREFIXES = ("theta", "phi", "psi")
 
-
-def dof_unit(dof: str) -> str:
-    """Unit of a vehicle DOF: ``rad`` for pitch/roll angles, else ``m``."""
-    return "rad" if dof.startswith(ANGULAR_PREFIXES) else "m"
-
-
-def channel_unit(name: str) -> str:
-    """SI unit of a result channel (``vehicle.<dof>[_dot]``, ``bridge.*``, ``contact.*``)."""
+def channel_unit(name: str, dof_units: dict | None = None) -> str:
+    """SI unit of a result channel (``vehicle.<dof>[_dot]``, ``bridge.*``, ``contact.*``);
+    ``dof_units`` (the vehicle's, DOF -> ``"m"`` or ``"rad"``) for the vehicle DOFs."""
     part = name.split(".")
     if part[0] == "vehicle":
         dof = part[1]
         rate = dof.endswith("_dot")
-        base = dof_unit(dof[:-4] if rate else dof)
+        base = (dof_units or {}).get(dof[:-4] if rate else dof, "m")
         return f"{base}/s" if rate else base
     if part[0] == "contact":
         return "N" if part[-1] == "F" else "m"
     return "m"
 
 
-def channel_label(name: str) -> str:
+def channel_label(name: str, dof_units: dict | None = None) -> str:
     """``name [unit]``."""
-    return f"{name} [{channel_unit(name)}]"
+    return f"{name} [{channel_unit(name, dof_units)}]"
