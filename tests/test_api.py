@@ -70,7 +70,7 @@ def test_to_dataframe(monkeypatch):
     monkeypatch.undo()
     pd = pytest.importorskip("pandas")  # an optional third-party dependency
     df = res.to_dataframe()
-    assert isinstance(df, pd.DataFrame) and list(df.columns) == res.names()
+    assert isinstance(df, pd.DataFrame) and list(df.columns) == ["event", *res.names()]
     np.testing.assert_array_equal(df.index.to_numpy(), res.time)
 
 

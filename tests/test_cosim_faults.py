@@ -9,7 +9,7 @@ import pytest
 from vbfmu.config import load_experiment
 from vbfmu.cosim import FmuSlave, MasterSettings, live_slaves, run_cosim
 from vbfmu.cosim.faults import FailingSlave
-from vbfmu.cosim.master import ground_leave_times
+from vbfmu.cosim.grid import ground_leave_times
 from vbfmu.cosim.overrides import with_overrides
 from vbfmu.errors import FmuCallError
 from vbfmu.physics.road import FlatRoad
@@ -90,31 +90,54 @@ def test_road_joined_to_a_bridge_is_one_ground():
     assert ground_leave_times(sc) == []  # [-10, 20] and the span [0, 400] overlap
 
 
-def test_ctrl_c_stops_cleanly_with_a_partial_result():
+class Interrupting:
+    """Delegates to the slave; sends ``sig`` to this process once t passes 0.3 s."""
+
+    def __init__(self, inner, sig):
+        self.inner, self.sig, self.sent = inner, sig, False
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def doStep(self, t, h):
+        self.inner.doStep(t, h)
+        if t > 0.3 and not self.sent:
+            self.sent = True
+            os.kill(os.getpid(), self.sig)
+
+
+@pytest.fixture
+def default_handlers():
+    """The run starts with Python's default SIGINT handler and SIGTERM's default (as in a
+    terminal), whatever the test runner had; restored after."""
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    for s, h in old.items():
+        signal.signal(s, h)
+
+
+@pytest.mark.parametrize("sig, how", [(signal.SIGINT, "by the user"),
+                                      (signal.SIGTERM, "by SIGTERM")])
+def test_a_signal_stops_cleanly_with_a_partial_result(default_handlers, sig, how):
     sc = scenario()
-
-    class Interrupting:
-        """Delegates to the slave; sends SIGINT to this process once t passes 0.3 s."""
-
-        def __init__(self, inner):
-            self.inner, self.sent = inner, False
-
-        def __getattr__(self, name):
-            return getattr(self.inner, name)
-
-        def doStep(self, t, h):
-            self.inner.doStep(t, h)
-            if t > 0.3 and not self.sent:
-                self.sent = True
-                os.kill(os.getpid(), signal.SIGINT)
-
-    before = signal.getsignal(signal.SIGINT)
+    before = signal.getsignal(sig)
     res = run_cosim(sc, backend="inprocess",
-                    wrap=lambda r, s: Interrupting(s) if r == "vehicle" else s)
+                    wrap=lambda r, s: Interrupting(s, sig) if r == "vehicle" else s)
     assert res.status == "partial"
-    assert "interrupted" in res.message
+    assert f"interrupted {how}" in res.message
     assert 0.3 <= res.time[-1] < 0.35
-    assert signal.getsignal(signal.SIGINT) is before  # the handler the run found
+    assert signal.getsignal(sig) is before  # the handler the run found
+
+
+def test_an_ignored_sigint_stays_ignored(default_handlers):
+    """A background job ignores SIGINT: the run must not start catching it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    res = run_cosim(scenario(), backend="inprocess",
+                    wrap=lambda r, s: Interrupting(s, signal.SIGINT) if r == "vehicle" else s)
+    assert res.success and res.time[-1] == 1.0
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
 
 
 def test_bad_master_settings():

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from vbfmu.cosim.master import IMPULSE, RESET, STOP, communication_points
+from vbfmu.cosim.grid import IMPULSE, RESET, STOP, communication_points
 
 
 def test_grid_is_computed_not_accumulated():
@@ -13,10 +13,6 @@ def test_grid_is_computed_not_accumulated():
     assert np.array_equal(tc[:-1], 0.0 + k * h)  # bitwise t0 + k h, no drift
     assert tc[-1] == 21.97
     assert not kinds.any()
-    acc = 0.0
-    for _ in range(21970):
-        acc += h
-    assert acc != 21970 * h  # what accumulating would have given
 
 
 def test_events_are_exact_communication_points():

@@ -90,26 +90,27 @@ def test_iterative_converges_and_is_not_worse(short_impulse):
 
 
 def test_without_the_impulse_reset_extrapolation_is_wrong(short_impulse, monkeypatch):
-    """Extrapolating the pre-impulse contact force across the jump costs accuracy: the
-    reset is what keeps the step after the impulse right."""
+    """A second-order input polynomial through samples on both sides of the impulse (the
+    rate's change across the jump taken for curvature) costs accuracy: the reset of the
+    input histories is what keeps the steps after the impulse right."""
     from vbfmu.cosim.coupling import Coupling
 
     sc, ref = short_impulse
-    good = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
+    good = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=2), ref)
     original = Coupling.reset
 
-    def keep_history(self, t, vehicle_valid=True):
+    def keep_history(self, t):
         if t == sc.t_start:  # the initial samples, but no restart at the impulse
-            original(self, t, vehicle_valid)
+            original(self, t)
 
     monkeypatch.setattr(Coupling, "reset", keep_history)
-    from vbfmu.cosim import algorithms
-
-    monkeypatch.setattr(algorithms.Jacobi, "_step_impl",
-                        lambda self, t, t1, imp: algorithms.Jacobi._plain(self, t, t1, imp))
-    bad = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
+    bad = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=2), ref)
+    # first order uses the newest sample alone, which is the one just after the impulse
+    first = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
     monkeypatch.setattr(Coupling, "reset", original)
-    assert np.all(bad > 10 * good), (bad, good)
+    assert np.array_equal(first, errors(run(sc, algorithm="jacobi", step=1e-3,
+                                             extrapolation=1), ref))
+    assert np.all(bad > 5 * good), (bad, good)  # measured 6.3x, 7.0x, 7.3x
 
 
 def test_unstable_step_is_detected_with_a_suggestion():

@@ -105,13 +105,18 @@ def test_entering_and_leaving_the_span():
     # stretch by stretch, each with the contacts on the span in that stretch
     W = np.zeros_like(tr.t)
     bounds = [0.0, *sc.events, sc.t_end]
+    kind = sc.out_event
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        sel = (tr.t >= a - 1e-12) & (tr.t <= b + 1e-12)
+        # the stretch's samples: from the one just after the event at a to the one just
+        # before the event at b
+        at_a, at_b = np.abs(tr.t - a) <= 1e-12, np.abs(tr.t - b) <= 1e-12
+        sel = ((tr.t > a) & (tr.t < b)) | (at_a & (kind != -1)) | (at_b & (kind == -1)) \
+            | (at_b & (b == sc.t_end))
         _, P, _ = _energy_terms(sc, type(tr)(tr.t[sel], tr.q[sel], tr.qd[sel], tr.u[sel],
                                              tr.ud[sel], "", ""), mask_t=0.5 * (a + b))
         Wk = _cumulative(tr.t[sel], P)
         i0 = int(np.flatnonzero(sel)[0])
-        W[sel] = W[i0] + Wk
+        W[sel] = W[i0 - 1 if i0 else 0] + Wk  # continued from the sample just before a
     scale = np.max(np.abs(E - E[0])) + np.max(np.abs(W))
     np.testing.assert_allclose(E - E[0], W, rtol=0, atol=2e-7 * scale)
     r = make_channels(sc, tr.t, tr.q, tr.qd, tr.u, tr.ud)
@@ -264,17 +269,21 @@ def test_impulse_velocity_jump_is_rigid_body_momentum():
     sc0 = scenario(**base)
     assert sc1.events == [t_imp]
     r1, r0 = solve_monolithic(sc1), solve_monolithic(sc0)
-    i = int(np.argmin(np.abs(r1.time - t_imp)))
-    assert r1.time[i] == pytest.approx(t_imp, abs=1e-12)
+    # the result holds the samples just before (-1) and just after the impulse at t_imp
+    i = int(np.flatnonzero(r1.event == -1)[0])
+    assert r1.time[i] == r1.time[i + 1] == pytest.approx(t_imp, abs=1e-12)
     m, I, a = CAR["m"], CAR["I"], CAR["a"]
     dyc, dth = I0 / m, I0 * (a / 2) / I  # heave momentum and moment about the centre
     expect = {"y1_dot": dyc - a / 2 * dth, "y2_dot": dyc + a / 2 * dth}
+    g = r1.on_grid()
     for ch, dv in expect.items():
-        jump = r1[f"vehicle.{ch}"] - r0[f"vehicle.{ch}"]
-        assert jump[i] == pytest.approx(dv, rel=1e-9)  # state after the impulse at t_imp
-        np.testing.assert_allclose(jump[:i], 0.0, atol=1e-12)
+        v = r1[f"vehicle.{ch}"]
+        assert v[i + 1] - v[i] == pytest.approx(dv, rel=1e-9)
+        before = g.time < t_imp  # nothing of the impulse before it
+        np.testing.assert_allclose(g[f"vehicle.{ch}"][before], r0[f"vehicle.{ch}"][before],
+                                   rtol=0, atol=1e-12)
     for ch in ("vehicle.y1", "vehicle.y2", "bridge.w_mid"):  # displacements continuous
-        assert abs(r1[ch][i] - r0[ch][i]) < 1e-12
+        assert abs(r1[ch][i + 1] - r1[ch][i]) < 1e-12
 
 
 # ---------------------------------------------------------------------------------------

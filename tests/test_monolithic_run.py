@@ -50,8 +50,8 @@ def test_run_monolithic_writes_results_summary_and_plots(tmp_path, capsys):
         assert (out / f).is_file(), f
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     sc = build_scenario(load_experiment(exp))
-    assert header == ["time", *channel_names(sc)]
-    assert header[1:5] == ["vehicle.y1", "vehicle.y2", "vehicle.y1_dot", "vehicle.y2_dot"]
+    assert header == ["time", "event", *channel_names(sc)]
+    assert header[2:6] == ["vehicle.y1", "vehicle.y2", "vehicle.y1_dot", "vehicle.y2_dot"]
     s = json.loads((out / "summary.json").read_text())
     assert s["solver"] == "monolithic" and s["status"] == "success"
     assert s["counters"]["nfev"] > 0 and s["counters"]["steps"] > 0

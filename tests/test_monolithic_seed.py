@@ -41,15 +41,20 @@ def test_seed_impulse_jump_and_upward_deflection(seed):
     assert sc.events == [pytest.approx(sc.impulse.t)]
     r = solve_monolithic(sc, method="LSODA", rtol=1e-8)
     assert r.status == "success"
-    before = r.time < sc.impulse.t
+    g = r.on_grid()
+    before = g.time < sc.impulse.t
     for ch in ("vehicle.y1", "vehicle.y2", "bridge.w_mid"):
-        np.testing.assert_allclose(r[ch][before], r0[ch][before], rtol=0,
+        np.testing.assert_allclose(g[ch][before], r0[ch][before], rtol=0,
                                    atol=1e-6 * np.abs(r0[ch]).max())
-    # the jump dq' = M_a^-1 [0 .. 0 I0]: tens of m/s on y2 with I = 320 kg m^2 (NOTES.md)
+    # the jump the result shows at t_imp (samples just before and after it) is the rigid
+    # bar's: heave I0/m plus pitch (a/2) I0 / I about the centre, tens of m/s on y2 with
+    # I = 320 kg m^2 (NOTES.md)
     m, I, a, I0 = 2500.0, 320.0, 4.5, 1200.0
-    Ma = np.array([[m / 4 + I / a**2, m / 4 - I / a**2], [m / 4 - I / a**2, m / 4 + I / a**2]])
-    dv = np.linalg.solve(Ma, [0.0, I0])
-    assert dv[1] == pytest.approx(I0 / m + (a / 2) ** 2 * I0 / I)  # heave + pitch about centre
-    assert dv[1] > 10.0
+    i = int(np.flatnonzero(r.event == -1)[0])
+    assert r.time[i] == r.time[i + 1] == sc.impulse.t
+    dv2 = r["vehicle.y2_dot"][i + 1] - r["vehicle.y2_dot"][i]
+    dv1 = r["vehicle.y1_dot"][i + 1] - r["vehicle.y1_dot"][i]
+    assert dv2 == pytest.approx(I0 / m + (a / 2) ** 2 * I0 / I, rel=1e-9) and dv2 > 10.0
+    assert dv1 == pytest.approx(I0 / m - (a / 2) ** 2 * I0 / I, rel=1e-9)
     # the seed's Figure 8: the impulse lifts the beam (deflection upward after the impulse)
-    assert r["bridge.w_mid"][~before].max() > 10 * np.abs(r0["bridge.w_mid"]).max()
+    assert g["bridge.w_mid"][~before].max() > 10 * np.abs(r0["bridge.w_mid"]).max()

@@ -39,6 +39,11 @@ class SimulationResult:
         Solver counters (function evaluations, steps, doStep calls, ...).
     info : dict
         Anything else worth keeping in the summary (settings, wall time, peaks, DAF).
+    event : ndarray of int, shape (nt,)
+        Per sample: 0 on the output grid, -1 just before an event (impulse, a contact
+        entering or leaving the span, a road breakpoint), +1 just after an event off the
+        grid; an event time appears twice, so a jump shows. :meth:`on_grid` drops the
+        event samples (what uniformly sampled analyses need).
     """
 
     time: np.ndarray
@@ -48,6 +53,7 @@ class SimulationResult:
     message: str = ""
     counters: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
+    event: np.ndarray = None
     #: the :class:`~vbfmu.scenario.Scenario` the result was computed for (when known)
     scenario: object = field(default=None, repr=False, compare=False)
 
@@ -55,6 +61,8 @@ class SimulationResult:
         if self.status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
         self.time = np.asarray(self.time, dtype=float)
+        self.event = (np.zeros(self.time.shape, dtype=int) if self.event is None
+                      else np.asarray(self.event, dtype=int).reshape(self.time.shape))
         for k, v in self.channels.items():
             v = np.asarray(v, dtype=float)
             if v.shape != self.time.shape:
@@ -73,6 +81,14 @@ class SimulationResult:
     def names(self) -> list[str]:
         return list(self.channels)
 
+    def on_grid(self) -> SimulationResult:
+        """The result on its output grid only: the samples added at events dropped, so
+        the times are strictly increasing (uniform up to a shortened last step)."""
+        keep = self.event == 0
+        return SimulationResult(self.time[keep], {k: v[keep] for k, v in self.channels.items()},
+                                self.solver, self.status, self.message, dict(self.counters),
+                                dict(self.info), scenario=self.scenario)
+
     def to_structured(self) -> np.ndarray:
         """NumPy structured array, ``time`` first, one field per channel."""
         dtype = [("time", float)] + [(k, float) for k in self.channels]
@@ -89,7 +105,8 @@ class SimulationResult:
     def compare(self, reference: SimulationResult, channels=None) -> dict[str, dict]:
         """Errors of this result against ``reference`` on this result's time grid.
 
-        The reference is linearly interpolated onto ``self.time`` if the grids differ.
+        On the same times (events included) the samples are compared one to one; else
+        the reference's grid samples are interpolated linearly onto this result's.
 
         Returns
         -------
@@ -98,14 +115,15 @@ class SimulationResult:
             ``rel_l2`` (||e||_2 / ||ref||_2).
         """
         names = channels or [k for k in self.channels if k in reference.channels]
+        same = reference.time.shape == self.time.shape and np.allclose(
+            reference.time, self.time, rtol=0, atol=1e-12)
+        mine, theirs = (self, reference) if same else (self.on_grid(), reference.on_grid())
         out = {}
         for k in names:
-            ref = reference.channels[k]
-            if reference.time.shape != self.time.shape or not np.allclose(
-                reference.time, self.time, rtol=0, atol=1e-12
-            ):
-                ref = np.interp(self.time, reference.time, ref)
-            e = self.channels[k] - ref
+            ref = theirs.channels[k]
+            if not same:
+                ref = np.interp(mine.time, theirs.time, ref)
+            e = mine.channels[k] - ref
             peak = float(np.max(np.abs(ref))) if ref.size else 0.0
             l2 = float(np.linalg.norm(ref))
             out[k] = {
@@ -130,16 +148,17 @@ class SimulationResult:
         }
 
     def to_csv(self, path) -> Path:
-        """Write the channels as CSV (``time`` first; a result that did not succeed
-        starts with a ``# status: ...`` line), atomically. The ``results.csv`` of a run."""
-        header = ",".join(["time", *self.channels])
-        data = np.column_stack([self.time, *self.channels.values()]) if self.channels else \
-            self.time[:, None]
+        """Write the channels as CSV, atomically: ``time``, ``event`` (0 grid sample, -1
+        just before an event, +1 just after one), then the channels; a result that did not
+        succeed starts with a ``# status: ...`` line. The ``results.csv`` of a run."""
+        header = ",".join(["time", "event", *self.channels])
+        data = np.column_stack([self.time, self.event, *self.channels.values()])
+        fmt = ["%.12e", "%d"] + ["%.12e"] * len(self.channels)
         path = Path(path)
         with atomic_write(path) as fh:
             if self.status != "success":
                 fh.write(f"# status: {self.status}: {self.message}\n")
-            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.12e")
+            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt=fmt)
         return path
 
     def to_dataframe(self):
@@ -148,7 +167,8 @@ class SimulationResult:
             import pandas as pd
         except ImportError:
             raise ImportError("to_dataframe needs pandas: pip install pandas") from None
-        df = pd.DataFrame(self.channels, index=pd.Index(self.time, name="time"))
+        df = pd.DataFrame({"event": self.event, **self.channels},
+                          index=pd.Index(self.time, name="time"))
         df.attrs.update(solver=self.solver, status=self.status, message=self.message)
         return df
 
@@ -193,8 +213,10 @@ class SimulationResult:
                 message = rest[0] if rest else ""
         names = lines[0].split(",")
         data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
-        return cls(data[:, 0], {n: data[:, i + 1] for i, n in enumerate(names[1:])},
-                   solver=solver, status=status, message=message)
+        first = 2 if names[1:2] == ["event"] else 1
+        event = data[:, 1].astype(int) if first == 2 else None
+        return cls(data[:, 0], {n: data[:, i + first] for i, n in enumerate(names[first:])},
+                   solver=solver, status=status, message=message, event=event)
 
 
 class atomic_write:

@@ -41,8 +41,13 @@ class Scenario:
     t_start, t_end : float
         Time span [s].
     t_out : ndarray
-        Output grid, from t_start to t_end inclusive (last step shortened so t_end is on
-        the grid).
+        Output times: the grid from t_start to t_end inclusive (step ``output_dt``, the
+        last step shortened so t_end is on it) and, at every event, two samples at the
+        event time: just before it and just after it (so a jump shows).
+    out_event : ndarray of int
+        Per output time: 0 on the grid, -1 the sample just before an event, +1 the sample
+        just after an event off the grid (an event on a grid point: the grid sample is
+        the one after it).
     impulse : Impulse or None
     events : list of float
         Times in (t_start, t_end) where the dynamics change: the impulse, a contact
@@ -65,11 +70,15 @@ class Scenario:
     u0: np.ndarray = None
     ud0: np.ndarray = None
     source: str | None = None
+    out_event: np.ndarray = None
 
     def __post_init__(self):
         nv = self.model.nv
         self.u0 = np.zeros(nv) if self.u0 is None else np.asarray(self.u0, float)
         self.ud0 = np.zeros(nv) if self.ud0 is None else np.asarray(self.ud0, float)
+        self.t_out = np.asarray(self.t_out, dtype=float)
+        if self.out_event is None:
+            self.out_event = np.zeros(self.t_out.size, dtype=int)
 
     # -- the model's parts, by name --------------------------------------------------------
     @property
@@ -107,7 +116,7 @@ class Scenario:
     def copy(self) -> Scenario:
         """A copy whose arrays (initial state, output grid) may be changed freely."""
         return replace(self, t_out=self.t_out.copy(), u0=self.u0.copy(), ud0=self.ud0.copy(),
-                       events=list(self.events))
+                       events=list(self.events), out_event=self.out_event.copy())
 
 
 def output_grid(t0: float, t1: float, dt: float) -> np.ndarray:
@@ -120,6 +129,30 @@ def output_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     else:
         t[-1] = t1
     return t
+
+
+def with_event_samples(t, events):
+    """The grid ``t`` with a sample just before and just after every event time.
+
+    Returns
+    -------
+    t_out : ndarray
+        Sorted times; each event time appears twice (before, after).
+    kind : ndarray of int
+        0 grid sample, -1 before an event, +1 after an event off the grid.
+    """
+    t = np.asarray(t, dtype=float)
+    tol = 1e-9 * max(1.0, float(np.abs(t).max(initial=1.0)))
+    times, kinds = list(t), [0] * t.size
+    for e in events:
+        on_grid = np.abs(t - e) <= tol
+        times.append(float(t[on_grid][0]) if on_grid.any() else float(e))
+        kinds.append(-1)
+        if not on_grid.any():
+            times.append(float(e))
+            kinds.append(1)
+    order = np.lexsort((np.array(kinds) != -1, np.array(times)))  # before-sample first
+    return np.array(times)[order], np.array(kinds, dtype=int)[order]
 
 
 def _event_times(model: CoupledModel, t_start: float, t_end: float, impulse) -> list[float]:
@@ -252,7 +285,9 @@ def build_scenario(exp) -> Scenario:
 
     u0 = np.array([vc.initial.get(d, 0.0) for d in vehicle.dofs], dtype=float)
     ud0 = np.array([vc.initial.get(d + "_dot", 0.0) for d in vehicle.dofs], dtype=float)
-    return Scenario(name=exp.name, model=model, t_start=t_start, t_end=t_end,
-                    t_out=output_grid(t_start, t_end, exp.time.output_dt), impulse=impulse,
-                    events=_event_times(model, t_start, t_end, impulse), u0=u0, ud0=ud0,
-                    source=src)
+    events = _event_times(model, t_start, t_end, impulse)
+    t_out, out_event = with_event_samples(output_grid(t_start, t_end, exp.time.output_dt),
+                                          events)
+    return Scenario(name=exp.name, model=model, t_start=t_start, t_end=t_end, t_out=t_out,
+                    impulse=impulse, events=events, u0=u0, ud0=ud0, source=src,
+                    out_event=out_event)

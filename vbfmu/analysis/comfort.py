@@ -162,6 +162,9 @@ def vehicle_accelerations(result, scenario) -> np.ndarray:
             F = F - veh.static_weights()
         rhs = F @ veh.contact_selector() - ud @ veh.C.T - u @ veh.K.T
         return np.linalg.solve(veh.M, rhs.T).T
+    if np.any(result.event != 0):
+        raise ValueError("differentiating velocities needs the grid samples alone: pass "
+                         "result.on_grid()")
     ud = np.column_stack([result[f"vehicle.{d}_dot"] for d in veh.dofs])
     return np.gradient(ud, result.time, axis=0)
 
@@ -222,6 +225,7 @@ def comfort_summary(result, scenario, dof: str | None = None,
 
 
 def _body_signal(result, scenario, dof, t_skip):
+    result = result.on_grid()  # uniform samples (the event samples dropped)
     i = scenario.vehicle.dofs.index(dof)
     acc = vehicle_accelerations(result, scenario)[:, i]
     t = result.time

@@ -311,7 +311,7 @@ def run_speed(exp, v: float) -> dict:
     row: dict = {"speed_m_s": float(v), "alpha": float(v) / (2.0 * f1 * L)}
     st = static_reference(br, veh.offsets, P, sc.x_ref0 + v * sc.t_start,
                           sc.x_ref0 + v * sc.t_end)
-    res = solve_monolithic(sc, rtol=sw.rtol, atol=sw.atol, method=sw.method)
+    res = solve_monolithic(sc, rtol=sw.rtol, atol=sw.atol, method=sw.method).on_grid()
     ok = res.time.size > 0 and res.status != "failed"
     nan = float("nan")
     t = res.time

@@ -8,18 +8,18 @@ the run's status; an algorithm only advances the units from ``t`` to ``t1``.
 Subclass contract (like :class:`scipy.integrate.OdeSolver`):
 
 1. set :attr:`Algorithm.name` and register the class with :func:`register`;
-2. implement :meth:`Algorithm._step_impl(t, t1, impulse)`: on entry the
+2. implement :meth:`Algorithm._step_impl(t, t1)`: on entry the
    :class:`~vbfmu.cosim.coupling.Coupling` holds both units' outputs at ``t`` (the newest
-   ring rows ``co``, ``go``) and its links hold samples up to ``t``; on return both units
-   are at ``t1`` and their outputs at ``t1`` were read (``read_vehicle``, ``read_ground``),
-   which adds them as the newest samples;
-3. ``impulse`` is ``None`` or the vector of impulses [N s] the vehicle must receive at
-   the start of this step; it must be set (again) before every vehicle doStep of the step,
-   since a rollback restores the input;
-4. count work in :attr:`counters` (``doStep`` calls, iterations, rollbacks); the master
+   ring rows ``co``, ``go``; after an event, those just after it) and its links hold
+   samples up to ``t``; on return both units are at ``t1`` and their outputs at ``t1``
+   were read (``read_vehicle``, ``read_ground``), which adds them as the newest samples;
+3. count work in :attr:`counters` (``doStep`` calls, iterations, rollbacks); the master
    reads them through :meth:`Algorithm.counts`;
-5. never change the communication points and never swallow an
+4. never change the communication points and never swallow an
    :class:`~vbfmu.errors.FmuCallError`.
+
+Events (the impulse, a contact entering the span) are the master's: it applies them at
+the communication point, before the step.
 
 Gauss-Seidel steps the vehicle first: the vehicle has direct feedthrough (``F_j``
 depends on ``w_j``, ``wd_j``) while the ground's outputs depend only on its state, and
@@ -80,34 +80,31 @@ class Algorithm:
         """The work counters of the run so far."""
         return dict(self.counters)
 
-    def step(self, t: float, t1: float, impulse=None) -> None:
+    def step(self, t: float, t1: float) -> None:
         """Advance both units from ``t`` to ``t1`` [s]."""
-        self._step_impl(t, t1, impulse)
+        self._step_impl(t, t1)
 
-    def _step_impl(self, t, t1, impulse):
+    def _step_impl(self, t, t1):
         raise NotImplementedError
 
     # shared pieces --------------------------------------------------------------------
-    def _vehicle_step(self, t, t1, impulse, replace=False):
+    def _vehicle_step(self, t, t1, replace=False):
         c = self.c
         c.send_vehicle(t)
-        if impulse is not None:
-            c.impulse.set(impulse)
         c.vehicle.doStep(t, t1 - t)
         self.counters["doStep_vehicle"] += 1
         c.read_vehicle(t1, replace)
 
-    def _ground_step(self, t, t1, slot_k, replace=False):
+    def _ground_step(self, t, t1, replace=False):
         c = self.c
-        c.send_ground(t, slot_k)
+        c.send_ground(t)
         c.ground.doStep(t, t1 - t)
         self.counters["doStep_ground"] += 1
         c.read_ground(t1, replace)
 
 
 class _FlatLoop(Algorithm):
-    """Base of the explicit schemes: the hot loop's objects looked up once, and a
-    sequential vehicle-then-ground step for event steps."""
+    """Base of the explicit schemes: the hot loop's objects looked up once."""
 
     def __init__(self, coupling: Coupling, **options):
         super().__init__(coupling, **options)
@@ -116,12 +113,6 @@ class _FlatLoop(Algorithm):
         self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
                       c.vehicle.doStep, c.ground.doStep)
         self._n = 0  # fast-path steps, each one doStep per unit
-
-    def _sequential(self, t, t1, impulse):
-        """Vehicle first, then the ground on the vehicle's new outputs (the general path)."""
-        slot_k = self.c.vring.newest
-        self._vehicle_step(t, t1, impulse)
-        self._ground_step(t, t1, slot_k)
 
     def counts(self) -> dict:
         k = dict(self.counters)
@@ -137,10 +128,7 @@ class GaussSeidel(_FlatLoop):
 
     name = "gauss-seidel"
 
-    def _step_impl(self, t, t1, impulse):
-        if impulse is not None:
-            self._sequential(t, t1, impulse)
-            return
+    def _step_impl(self, t, t1):
         vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
         h = t1 - t
         to_v.fill(t)
@@ -156,25 +144,12 @@ class GaussSeidel(_FlatLoop):
 
 @register
 class Jacobi(_FlatLoop):
-    """Parallel: both units step on inputs extrapolated from the outputs at ``t``.
-
-    At an impulse the vehicle's outputs at ``t`` do not yet show the impulse (it acts at
-    the start of the step), so that one step is done vehicle first, like Gauss-Seidel.
-    """
+    """Parallel: both units step on inputs extrapolated from the outputs at ``t``."""
 
     name = "jacobi"
 
-    def _step_impl(self, t, t1, impulse):
-        if impulse is not None:
-            self._sequential(t, t1, impulse)
-            return
-        self._plain(t, t1, impulse)
-
-    def _plain(self, t, t1, impulse):
-        """The parallel step (the impulse, if any, set before the doStep)."""
+    def _step_impl(self, t, t1):
         vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
-        if impulse is not None:
-            self.c.impulse.set(impulse)
         # both take their inputs from the samples at t before either output changes
         to_v.fill(t)
         vin.send()
@@ -227,19 +202,18 @@ class Iterative(Algorithm):
         nc = c.nc
         return np.concatenate([c.co[:nc], c.go[:2 * nc]])
 
-    def _step_impl(self, t, t1, impulse):
+    def _step_impl(self, t, t1):
         c = self.c
-        slot_k = c.vring.newest
         if self.max_iter == 1:
-            self._vehicle_step(t, t1, impulse)
-            self._ground_step(t, t1, slot_k)
+            self._vehicle_step(t, t1)
+            self._ground_step(t, t1)
             self.counters["iterations"] += 1
             return
         sv = c.vehicle.getFMUstate()
         sg = c.ground.getFMUstate()
         try:
-            self._vehicle_step(t, t1, impulse)
-            self._ground_step(t, t1, slot_k)
+            self._vehicle_step(t, t1)
+            self._ground_step(t, t1)
             self.counters["iterations"] += 1
             prev = self._coupled()
             converged = False
@@ -247,8 +221,8 @@ class Iterative(Algorithm):
                 c.vehicle.setFMUstate(sv)
                 c.ground.setFMUstate(sg)
                 self.counters["rollbacks"] += 1
-                self._vehicle_step(t, t1, impulse, replace=True)
-                self._ground_step(t, t1, slot_k, replace=True)
+                self._vehicle_step(t, t1, replace=True)
+                self._ground_step(t, t1, replace=True)
                 self.counters["iterations"] += 1
                 cur = self._coupled()
                 scale = float(np.max(np.abs(cur))) + 1e-300

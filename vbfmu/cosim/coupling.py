@@ -68,19 +68,15 @@ class _Link:
     order, use_rates : int, bool
         See :class:`SignalHistory`.
     dest : ndarray
-        The destination port's buffer: ``[passthrough, values, rates?, der2?]``.
-    passthrough : slice or None
-        Source outputs copied unchanged from the sample at the step start (positions and
-        speeds of the contacts).
+        The destination port's buffer: ``[values, rates?, der2?]``.
     """
 
     def __init__(self, ring: _Ring, values: slice, rates: slice, order: int,
-                 use_rates: bool, dest: np.ndarray, passthrough: slice | None = None):
+                 use_rates: bool, dest: np.ndarray):
         self.ring, self.values, self.rates = ring, values, rates
         self.m = values.stop - values.start
         self.order, self.use_rates = order, use_rates
         self.dest = dest
-        self.passthrough = passthrough
         self.samples: list[int] = []  # ring slots since the last reset, newest last
         self._cache: dict = {}
         #: set by the master: the samples and the step lie on the regular grid (uniform
@@ -107,14 +103,12 @@ class _Link:
             h.push(times[s], rows[s, self.values].copy(), rows[s, self.rates].copy())
         return h
 
-    def _matrix(self, tk: float, pass_slot: int | None):
+    def _matrix(self, tk: float):
         ring = self.ring
         R, L = ring.rows.shape
         n_out = self.dest.size
         W = np.zeros((n_out, R * L))
         times = ring.times
-        npass = 0 if self.passthrough is None else \
-            self.passthrough.stop - self.passthrough.start
         m = self.m
         for col in range(R * L):
             unit = np.zeros((R, L))
@@ -124,16 +118,14 @@ class _Link:
                 h.push(times[s], unit[s, self.values], unit[s, self.rates])
             v, r, c = h.poly(tk)
             out = W[:, col]
-            if npass:
-                out[:npass] = unit[pass_slot, self.passthrough]
-            out[npass:npass + m] = v
+            out[:m] = v
             if self.order >= 1:
-                out[npass + m:npass + 2 * m] = r
+                out[m:2 * m] = r
             if self.order >= 2:
-                out[npass + 2 * m:npass + 3 * m] = c
+                out[2 * m:3 * m] = c
         return W
 
-    def fill(self, tk: float, pass_slot: int | None = None) -> None:
+    def fill(self, tk: float) -> None:
         """Write the input vector for the step from ``tk`` into ``dest``."""
         times = self.ring.times
         samples = self.samples
@@ -143,14 +135,14 @@ class _Link:
         if self.regular and samples:
             # samples are consecutive ring slots ending at the newest one
             newest = samples[-1]
-            key = (newest, len(samples), times[newest] == tk, pass_slot)
+            key = (newest, len(samples), times[newest] == tk)
         else:
-            key = (None, pass_slot, *samples, *(round(times[s] - tk, 13) for s in samples))
+            key = (None, *samples, *(round(times[s] - tk, 13) for s in samples))
         W = self._cache.get(key)
         if W is None:
             if not self.samples:
                 raise RuntimeError("no sample to extrapolate from")
-            W = self._matrix(tk, pass_slot)
+            W = self._matrix(tk)
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = W
@@ -253,7 +245,7 @@ class Coupling:
         self.to_vehicle.fill(tk)
         self.veh_in.send()
 
-    def send_ground(self, tk: float, slot_k: int | None = None) -> None:
+    def send_ground(self, tk: float) -> None:
         """Ground inputs for the step from ``tk``: the contact-force polynomial."""
         self.to_ground.fill(tk)
         self.gnd_in.send()
@@ -290,14 +282,13 @@ class Coupling:
             b[nc:2 * nc] = self.co[nc:2 * nc]
         self.gnd_in.send()
 
-    def reset(self, t: float, vehicle_valid: bool = True) -> None:
+    def reset(self, t: float) -> None:
         """Forget the samples at an event at ``t`` and restart from the present outputs
-        (the vehicle's only if they stay valid after the event)."""
+        (those just after the event)."""
         self.to_vehicle.reset()
         self.to_ground.reset()
         self.to_vehicle.push(self.gring.newest)
-        if vehicle_valid:
-            self.to_ground.push(self.vring.newest)
+        self.to_ground.push(self.vring.newest)
 
     # -- views ---------------------------------------------------------------------------
     def vehicle_states(self):

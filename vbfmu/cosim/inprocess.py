@@ -109,10 +109,7 @@ class _InputPort(RealPort):
         return self.buffer
 
     def send(self) -> None:
-        m = self._model
-        m.u[self._idx] = self.buffer
-        if m.feedthrough or not m.initialized:
-            m.dirty = True
+        self._model.set_inputs(self._idx, self.buffer)
 
 
 class _OutputPort(RealPort):

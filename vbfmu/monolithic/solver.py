@@ -4,7 +4,8 @@ One adaptive integration of the coupled first-order system
 :class:`vbfmu.physics.coupled.ModalSystem` (bridge in its modal coordinates, contacts as
 rank-one terms, M_v inverted once), restarted at every event of the scenario: a contact
 entering or leaving the span (the right-hand side changes form) and the impulse (the
-velocities jump by ``M_a^-1 Q``). States on an event time are reported *after* the event.
+velocities jump by ``M_a^-1 Q``). At every event the output has two samples, just before
+and just after it (:attr:`vbfmu.scenario.Scenario.out_event`).
 """
 
 from __future__ import annotations
@@ -77,6 +78,7 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
     system = ModalSystem(model)
     N = system.N
     t_out = np.asarray(scenario.t_out, dtype=float)
+    kinds = scenario.out_event
     Z = np.full((t_out.size, 2 * N), np.nan)
     n = system.n
     z = system.state(np.zeros(n), np.zeros(n), scenario.u0, scenario.ud0)
@@ -98,13 +100,19 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
             on = on_span(model.positions(tm), L) if L is not None else np.zeros(model.nc, bool)
             f = system.rhs_factory(on)
             jac = system.jacobian_factory(on) if method in ("Radau", "LSODA") else None
-            # output samples in [ta, tb) (and tb itself on the last stretch)
-            hi = np.searchsorted(t_out, tb, side="right" if last else "left")
+            # output samples of this stretch: [ta, tb), the sample just before the event at
+            # tb, and tb itself on the last stretch; a sample within rounding of ta or tb
+            # is at ta or tb (the state there, no integration to it)
+            tol = 1e-12 * max(1.0, abs(tb))
+            hi = int(np.searchsorted(t_out, tb + tol if last else tb - tol, side="right"))
+            if not last and hi < t_out.size and kinds[hi] == -1 and abs(t_out[hi] - tb) <= tol:
+                hi += 1
             idx = np.arange(filled, hi)
-            if idx.size and t_out[idx[0]] == ta:
-                Z[idx[0]] = z
-                idx = idx[1:]
-                filled += 1
+            at_start = idx[np.abs(t_out[idx] - ta) <= tol] if idx.size else idx
+            if at_start.size:
+                Z[at_start] = z
+                idx = idx[at_start.size:]
+                filled = int(at_start[-1]) + 1
             counters["segments"] += 1
             if method == "LSODA":
                 z, filled, idx = _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled,
@@ -180,7 +188,8 @@ def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rt
     tr = integrate(scenario, settings, rtol=rtol, atol=atol, method=method)
     channels = make_channels(scenario, tr.t, tr.q, tr.qd, tr.u, tr.ud)
     return SimulationResult(tr.t, channels, solver="monolithic", status=tr.status,
-                            message=tr.message, counters=tr.counters, info=tr.info)
+                            message=tr.message, counters=tr.counters, info=tr.info,
+                            event=scenario.out_event[:tr.t.size], scenario=scenario)
 
 
 def _segment_ivp(solver_cls, f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counters,
@@ -211,24 +220,32 @@ def _segment_ivp(solver_cls, f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, ato
 def _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counters):
     """One stretch with ODEPACK's LSODA driven from Fortran (``scipy.integrate.odeint``):
     the same method as scipy's ``LSODA`` class, without a Python call per step. Samples
-    come from LSODA's own interpolation (Nordsieck history), as accurate as its steps."""
-    ts = np.concatenate([[ta], t_out[idx], [tb]])
+    come from LSODA's own interpolation (Nordsieck history), as accurate as its steps.
+
+    ``odeint`` needs strictly increasing times: samples within rounding of ``tb`` take
+    the end state instead of being passed to it."""
+    tol = 1e-12 * max(1.0, abs(tb))
+    inner = idx[t_out[idx] < tb - tol]
+    end = idx[inner.size:]
+    ts = np.concatenate([[ta], t_out[inner], [tb]])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         Y, info = odeint(f, z, ts, Dfun=jac, rtol=rtol, atol=atol, tfirst=True,
                          full_output=True, mxstep=10_000_000)
+    msg = str(info.get("message", ""))
+    if not msg.startswith("Integration successful"):
+        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): {msg.strip()}")
     counters["nfev"] += int(info["nfe"][-1])
     counters["njev"] += int(info["nje"][-1])
     counters["steps"] += int(info["nst"][-1])
-    msg = str(info.get("message", ""))
     if not np.all(np.isfinite(Y)):
-        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): the state became "
-                       "non-finite")
-    if not msg.startswith("Integration successful"):
-        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): {msg}")
-    if idx.size:
-        Z[idx] = Y[1:-1]
-        filled = int(idx[-1]) + 1
+        raise _Failure(f"LSODA: the state became non-finite in ({ta:.6g} s, {tb:.6g} s)")
+    if inner.size:
+        Z[inner] = Y[1:-1]
+        filled = int(inner[-1]) + 1
+    if end.size:
+        Z[end] = Y[-1]
+        filled = int(end[-1]) + 1
     return Y[-1].copy(), filled, idx[:0]
 
 

@@ -167,7 +167,11 @@ class FmuModel:
         self.dirty = True
 
     def set_input(self, i: int, value: float) -> None:
-        self.u[i] = value
+        self.set_inputs(np.array([i]), np.array([float(value)]))
+
+    def set_inputs(self, idx: np.ndarray, values: np.ndarray) -> None:
+        """Set the inputs at positions ``idx`` (what fmi2SetReal does for inputs)."""
+        self.u[idx] = values
         if self.feedthrough or not self.initialized:
             self.dirty = True
 

@@ -12,8 +12,8 @@ Variables (contact index j = 1..nc)
   (Boolean), ``<dof>_0``, ``<dof>_dot_0``;
 * inputs: ``w_j``, ``wd_j`` [m, m/s] ground displacement and velocity under contact j,
   their rates ``der_w_j``, ``der_wd_j`` and second rates ``der2_w_j``, ``der2_wd_j``, and
-  ``impulse_j`` [N s] (applied once, at the start of the next step, when set to a new
-  non-zero value);
+  ``impulse_j`` [N s]: applied once, at once, when set to a new non-zero value after
+  initialization (the velocities jump; the outputs read next already show it);
 * outputs: ``x_j``, ``v_j``, ``F_j`` (depends on ``w_j``, ``wd_j``), ``der_F_j`` (on every
   ``w``, ``wd`` and ``der_w_j``, ``der_wd_j``), ``<dof>``, ``<dof>_dot``.
 """
@@ -60,6 +60,7 @@ class VehicleModel(FmuModel):
         super().__init__(structure)
         self._z = np.zeros(2 * self.nv)
         self._imp_seen = np.zeros(self.nc)
+        self._imp_slice = slice(6 * self.nc, 7 * self.nc)
         self._stepper = None
 
     def declare(self, structure):
@@ -89,8 +90,8 @@ class VehicleModel(FmuModel):
             ("der2_w", "second rate of w_{j} inside the step [m/s2]", "m/s2", ("w", 2)),
             ("der2_wd", "second rate of wd_{j} inside the step [m/s3]", "m/s3", ("wd", 2)),
             ("impulse", "impulse on the vehicle at contact {j} ({c}), upward positive, "
-                        "applied once at the start of the next step when set to a new "
-                        "non-zero value [N s]", "N.s", None),
+                        "applied once, at once, when set to a new non-zero value after "
+                        "initialization [N s]", "N.s", None),
         )
         for prefix, desc, unit, of in groups:
             for j, c in enumerate(names, start=1):
@@ -130,7 +131,6 @@ class VehicleModel(FmuModel):
             raise ValueError(f"vehicle {veh.name} built DOFs {veh.dofs} and {veh.nc} "
                              f"contacts; this FMU was built for {self.dofs} and {self.nc}")
         self._stepper = VehicleStepper(veh, bool(p["gravity"]), p["speed"], p["x_ref0"])
-        self._imp_slice = slice(6 * self.nc, 7 * self.nc)
 
     def _init_state(self):
         nv = self.nv
@@ -139,20 +139,25 @@ class VehicleModel(FmuModel):
             z[i] = self.p[f"{d}_0"]
             z[nv + i] = self.p[f"{d}_dot_0"]
         self._z = z
-        self._imp_seen = np.zeros(self.nc)
+        self._imp_seen = self.u[6 * self.nc:7 * self.nc].copy()  # set before: not applied
+
+    def set_inputs(self, idx, values):
+        super().set_inputs(idx, values)
+        if not self.initialized or int(np.max(idx)) < self._imp_slice.start:
+            return
+        imp = self.u[self._imp_slice]
+        seen = self._imp_seen
+        if (imp != seen).any():  # an impulse set to a new non-zero value acts at once
+            new = (imp != seen) & (imp != 0.0)
+            if new.any():
+                self._z = self._stepper.kick(self._z, np.where(new, imp, 0.0))
+            self._imp_seen = imp.copy()
+            self.dirty = True
 
     def _step(self, h: float):
         nc = self.nc
-        st = self._stepper
-        imp = self.u[self._imp_slice]
-        z = self._z
-        seen = self._imp_seen
-        if (imp != seen).any():
-            new = (imp != seen) & (imp != 0.0)
-            z = st.kick(z, np.where(new, imp, 0.0))
-            seen = imp.copy()
-        z, adv = st.step(z, self.u[:6 * nc], h)
-        self._z, self._imp_seen = z, seen
+        z, adv = self._stepper.step(self._z, self.u[:6 * nc], h)
+        self._z = z
         self.u[:4 * nc] = adv  # inputs not set again continue along their polynomial
 
     def _compute(self):

@@ -1,0 +1,141 @@
+"""The communication grid of a co-simulation: where the units exchange values.
+
+Communication points lie on the drift-free grid ``t_k = t0 + k h`` (computed, never
+accumulated) and exactly on every event time: the impulse, a contact entering or leaving
+the span, a contact reaching a road breakpoint, the end time, and the times a contact
+leaves the ground. A grid point closer than :data:`MERGE` ``h`` to an event moves onto
+the event rather than leaving a sliver of a step; output times not on the grid become
+extra communication points (without any reset).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# kinds of communication point (bit flags)
+RESET = 1      # restart the input histories here
+IMPULSE = 2    # deliver the impulse at this point (before the step from it)
+STOP = 4       # the run cannot go past this point (a contact leaves the ground)
+
+#: grid points closer than this fraction of h to an event are moved onto it
+MERGE = 1e-6
+
+
+def communication_points(t0: float, t_end: float, h: float, events=(), outputs=(),
+                         stops=()):
+    """Communication points of a run.
+
+    Parameters
+    ----------
+    t0, t_end : float
+        Time span [s].
+    h : float
+        Communication step [s].
+    events : sequence of (float, int)
+        ``(time, kind)`` with kind a combination of :data:`RESET` and :data:`IMPULSE`.
+    outputs : sequence of float
+        Output times [s], each mapped onto a communication point.
+    stops : sequence of float
+        Times the run must stop at (:data:`STOP`).
+
+    Returns
+    -------
+    tc : ndarray
+        Communication points, strictly increasing, ``tc[0] = t0``, ``tc[-1] <= t_end``.
+    kinds : ndarray of int
+        Kind flags per point.
+    record : dict[int, list[int]]
+        Point index -> indices of the output times sampled there.
+    """
+    if not (h > 0 and math.isfinite(h)):
+        raise ValueError(f"communication step must be > 0, got {h}")
+    eps = MERGE * h
+    n = int(math.floor((t_end - t0) / h + MERGE))
+    grid = t0 + h * np.arange(n + 1)
+    # candidates: (time, priority, kind, output index); priority: 0 fixed ends, 1 event,
+    # 2 grid, 3 output
+    cand = [(float(t), 2, 0, -1) for t in grid[1:]]
+    cand.append((float(t0), 0, 0, -1))
+    cand.append((float(t_end), 0, 0, -1))
+    for t, kind in events:
+        if t0 + eps < t < t_end - eps:
+            cand.append((float(t), 1, int(kind), -1))
+    for t in stops:
+        if t0 < t < t_end:
+            cand.append((float(t), 1, STOP, -1))
+    for j, t in enumerate(outputs):
+        cand.append((float(t), 3, 0, j))
+    cand.sort(key=lambda c: (c[0], c[1]))
+    tc, kinds, record = [], [], {}
+    cluster = []
+
+    def flush():
+        best = min(cluster, key=lambda c: c[1])
+        i = len(tc)
+        tc.append(best[0])
+        kinds.append(int(np.bitwise_or.reduce([c[2] for c in cluster])))
+        outs = [c[3] for c in cluster if c[3] >= 0]
+        if outs:
+            record[i] = outs
+
+    for c in cand:
+        if cluster and c[0] - cluster[0][0] > eps:
+            flush()
+            cluster = []
+        cluster.append(c)
+    flush()
+    tc = np.array(tc)
+    keep = tc <= t_end + eps
+    return tc[keep], np.array(kinds, dtype=int)[keep], record
+
+
+def ground_leave_times(scenario) -> list[tuple[float, int, float]]:
+    """Times a contact leaves the ground: ``(t, contact index, x)``.
+
+    The ground is the bridge span [0, L] and whatever the road covers: a road profile
+    may declare a finite ``extent = (x_min, x_max)`` [m]; without one, or with a bridge
+    and no road, the ground off the span is rigid and unbounded (docs/ARCHITECTURE.md).
+    """
+    road = scenario.road
+    extent = getattr(road, "extent", None) if road is not None else None
+    if extent is None:
+        return []
+    lo, hi = (float(e) for e in extent)
+    spans = [(lo, hi)]
+    if scenario.bridge is not None:
+        spans.append((0.0, float(scenario.bridge.params.L)))
+    spans.sort()
+    merged = [list(spans[0])]
+    for a, b in spans[1:]:
+        if a <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    out = []
+    kin = scenario.model.kinematics
+    x_start = kin.positions(scenario.t_start)
+    for j in range(scenario.vehicle.nc):
+        x0 = float(x_start[j])
+        for a, b in merged:
+            if a <= x0 <= b:
+                tl = kin.time_at(b, j)
+                if tl < scenario.t_end:
+                    out.append((tl, j, b))
+                break
+        else:
+            out.append((scenario.t_start, j, x0))
+    return sorted(out)
+
+
+def regular_steps(tc, h: float) -> list[bool]:
+    """Per step i: the points i-2 .. i+1 are spaced by ``h`` (to 1e-9 h), so the input
+    extrapolation of the step has the regular pattern of sample times."""
+    tc = np.asarray(tc, dtype=float)
+    d = np.abs(np.diff(tc) - h) <= 1e-9 * h  # d[i]: step i from tc[i] to tc[i+1]
+    ok = d.copy()
+    ok[1:] &= d[:-1]
+    ok[2:] &= d[:-2]
+    ok[:2] = False
+    return [bool(x) for x in ok]

@@ -1,0 +1,249 @@
+"""What watches a co-simulation run without stepping it (libcosim's observers).
+
+The :class:`~vbfmu.cosim.master.Master` owns the loop; an observer asks for the
+communication points it wants to see (:meth:`Observer.points`) and is called there
+(:meth:`Observer.at`), never in between, so adding one costs nothing on the other steps:
+
+* :class:`Recorder` - the states at the output times (at an event: the sample just
+  before it on arrival, the one just after it once the event is applied);
+* :class:`StabilityMonitor` - the mechanical energy, and the rules that call a run
+  unstable;
+* :class:`ProgressBar` - a tqdm bar on stderr.
+
+:class:`StopSignals` turns Ctrl-C (SIGINT) and SIGTERM into a request the loop polls, so a
+signal never lands inside an FMU call and the run ends with what it has.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+
+import numpy as np
+
+
+class Observer:
+    """Base class: override :meth:`points` and :meth:`at` (and :meth:`start`)."""
+
+    def start(self, master) -> None:
+        """Called once, after initialization, before the first step."""
+
+    def points(self, master) -> set[int]:
+        """Communication point indices this observer wants :meth:`at` called on."""
+        return set()
+
+    def at(self, master, i: int) -> None:
+        """The units have arrived at point ``i`` (outputs read; before its event)."""
+
+    def after_event(self, master, i: int) -> None:
+        """The event at point ``i`` has been applied (the impulse delivered)."""
+
+    def close(self) -> None:
+        """Called once when the run ends, however it ends."""
+
+
+class Recorder(Observer):
+    """The vehicle DOFs and the bridge coordinates at the output times.
+
+    Attributes
+    ----------
+    U : ndarray, shape (nt, 2 nv)
+        ``[u, u']`` per output sample (NaN where not reached).
+    Q : ndarray, shape (nt, 2 n)
+        ``[q, q']``.
+    filled : int
+        The last output index written.
+    """
+
+    def __init__(self, t_out, out_event, nv: int, n: int):
+        nt = len(t_out)
+        self.U = np.full((nt, 2 * nv), np.nan)
+        self.Q = np.full((nt, 2 * n), np.nan)
+        self.out_event = np.asarray(out_event, dtype=int)
+        self.filled = -1
+
+    def start(self, master) -> None:
+        kinds = master.kinds
+        self._on_arrival, self._after = {}, {}
+        for i, outs in master.record.items():
+            if kinds[i]:  # an event point: before-samples now, the others after it
+                self._on_arrival[i] = [j for j in outs if self.out_event[j] == -1]
+                self._after[i] = [j for j in outs if self.out_event[j] != -1]
+            else:
+                self._on_arrival[i] = outs
+        self._store(master, 0, self._on_arrival.get(0, []))
+
+    def points(self, master) -> set[int]:
+        return set(master.record)
+
+    def at(self, master, i: int) -> None:
+        self._store(master, i, self._on_arrival.get(i, []))
+
+    def after_event(self, master, i: int) -> None:
+        self._store(master, i, self._after.get(i, []))
+
+    def _store(self, master, i, outs):
+        if not outs:
+            return
+        c = master.coupling
+        master.read_states(i)
+        for j in outs:
+            self.U[j] = c.vstate
+            self.Q[j] = c.gstate
+        self.filled = max(self.filled, max(outs))
+
+
+class StabilityMonitor(Observer):
+    """Mechanical energy of the coupled system from the units' outputs, sampled every
+    ``window`` steps, and the rules that call a run unstable.
+
+    ``E = 1/2 u'.M_v.u' + 1/2 u.K_v.u + sum_j 1/2 k_j (u_dj - w_j)^2
+    + 1/2 q'.M_b.q' + 1/2 q.K_b.q``. A passive system only gains energy from its
+    excitation, which is bounded or at most polynomial in time. Unstable coupling grows
+    it exponentially. Rules (checked at every sample since the last event):
+
+    * non-finite outputs or energy;
+    * a monotone rise by more than 1e3 over the last 8 samples;
+    * a rise above 1e6 times the largest energy before the last 64 samples.
+
+    A breach raises :class:`~vbfmu.errors.UnstableStepError` (the run gives no result).
+    """
+
+    def __init__(self, scenario, coupling, window: int = 32):
+        veh = scenario.vehicle
+        self.window = window
+        self.c = coupling
+        self.Mv, self.Kv = veh.M, veh.K
+        self.S, self.k = veh.contact_selector(), veh.k_tire
+        br = scenario.bridge
+        self.Mb = br.M if br is not None else None
+        self.Kb = br.K if br is not None else None
+        self.reset()
+
+    def reset(self):
+        self.samples: list[float] = []
+
+    def points(self, master) -> set[int]:
+        last = len(master.tc) - 1
+        return set(range(self.window, last + 1, self.window)) | {last}
+
+    def at(self, master, i: int) -> None:
+        master.read_states(i)
+        why = self.check()
+        if why is not None:
+            from ..errors import UnstableStepError
+
+            raise UnstableStepError(master.unstable_message(why, master.tc[i]))
+
+    def energy(self) -> float:
+        c = self.c
+        u, ud = c.vehicle_states()
+        q, qd = c.ground_states()
+        w = c.go[:c.nc]
+        E = 0.0
+        if u.size:
+            E += 0.5 * (ud @ self.Mv @ ud + u @ self.Kv @ u)
+            E += 0.5 * float(np.sum(self.k * (self.S @ u - w) ** 2))
+        if self.Mb is not None and q.size:
+            E += 0.5 * (qd @ self.Mb @ qd + q @ self.Kb @ q)
+        return float(E)
+
+    def check(self) -> str | None:
+        """Sample the energy; a reason string if the run looks unstable, else None."""
+        c = self.c
+        E = self.energy()
+        if not (math.isfinite(E) and np.all(np.isfinite(c.co)) and np.all(np.isfinite(c.go))
+                and np.all(np.isfinite(c.vstate)) and np.all(np.isfinite(c.gstate))):
+            return "outputs became non-finite (NaN or inf)"
+        s = self.samples
+        s.append(E)
+        if len(s) > 9:
+            last = s[-9:]
+            if last[0] > 0 and all(b > a for a, b in zip(last[:-1], last[1:], strict=True)) \
+                    and last[-1] > 1e3 * last[0]:
+                return (f"energy rose monotonically by x{last[-1] / last[0]:.3g} "
+                        f"in {8 * self.window} steps")
+        if len(s) > 65:
+            before = max(s[:-64])
+            if before > 0 and E > 1e6 * before:
+                return f"energy grew x{E / before:.3g} in {64 * self.window} steps"
+        if len(s) > 1000:
+            del s[:-200]
+        return None
+
+
+class ProgressBar(Observer):
+    """Simulated time on a tqdm bar on stderr (``enabled`` None: only on a terminal)."""
+
+    def __init__(self, enabled, t_start: float, t_end: float, window: int = 32):
+        if enabled is None:
+            enabled = sys.stderr.isatty()
+        self.enabled = bool(enabled)
+        self.t_start, self.t_end, self.window = t_start, t_end, window
+        self.bar = None
+
+    def start(self, master) -> None:
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        self.shown = self.t_start
+        self.bar = tqdm(total=round(self.t_end - self.t_start, 6), unit="s", desc="cosim",
+                        file=sys.stderr, mininterval=0.25, leave=False,
+                        bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s "
+                                   "[{elapsed}<{remaining}]")
+
+    def points(self, master) -> set[int]:
+        if not self.enabled:
+            return set()
+        return set(range(self.window, len(master.tc), self.window))
+
+    def at(self, master, i: int) -> None:
+        t = master.tc[i]
+        self.bar.update(round(t - self.shown, 9))
+        self.shown = t
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+class StopSignals:
+    """Within its ``with`` block, SIGINT (Ctrl-C) and SIGTERM set :attr:`requested` (the
+    signal's name) instead of raising, so the loop stops between steps; a second signal
+    raises ``KeyboardInterrupt`` at once. A signal the process ignores (a background job's
+    SIGINT) stays ignored. The handlers found are restored on exit."""
+
+    SIGNALS = ("SIGINT", "SIGTERM")
+
+    def __init__(self):
+        self.requested: str | None = None
+        self._old: dict = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for name in self.SIGNALS:
+                sig = getattr(signal, name)
+                try:
+                    old = signal.getsignal(sig)
+                    if old is signal.SIG_IGN:
+                        continue
+                    signal.signal(sig, self._handler)
+                    self._old[sig] = old
+                except (ValueError, OSError):
+                    pass
+        return self
+
+    def _handler(self, signum, frame):
+        if self.requested:  # a second signal: give up at once
+            raise KeyboardInterrupt
+        self.requested = signal.Signals(signum).name
+
+    def __exit__(self, *exc):
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old = {}
+        return False
