@@ -309,8 +309,9 @@ def run_speed(exp, v: float) -> dict:
     P = veh.static_loads(sc.gravity)
     f1 = float(exact_frequencies(exp.bridge, 1)[0])
     row: dict = {"speed_m_s": float(v), "alpha": float(v) / (2.0 * f1 * L)}
-    st = static_reference(br, veh.offsets, P, sc.x_ref0 + v * sc.t_start,
-                          sc.x_ref0 + v * sc.t_end)
+    kin = sc.model.kinematics
+    st = static_reference(br, veh.offsets, P, float(kin.reference(sc.t_start)),
+                          float(kin.reference(sc.t_end)))
     res = solve_monolithic(sc, rtol=sw.rtol, atol=sw.atol, method=sw.method).on_grid()
     ok = res.time.size > 0 and res.status != "failed"
     nan = float("nan")

@@ -37,7 +37,7 @@ class ContactKinematics:
 
     def __post_init__(self):
         object.__setattr__(self, "offsets", tuple(float(o) for o in self.offsets))
-        object.__setattr__(self, "_x0", self.x_ref0 + np.array(self.offsets, dtype=float))
+        object.__setattr__(self, "_x0", self.reference(0.0) + np.array(self.offsets, dtype=float))
 
     @property
     def x0(self) -> np.ndarray:
@@ -49,6 +49,10 @@ class ContactKinematics:
         if np.ndim(t) == 0:
             return self._x0 + self.speed * float(t)
         return self._x0 + self.speed * np.asarray(t, dtype=float)[..., None]
+
+    def reference(self, t):
+        """Position of the vehicle reference point [m] at time(s) ``t`` [s]."""
+        return self.x_ref0 + self.speed * np.asarray(t, dtype=float)
 
     def subset(self, index) -> ContactKinematics:
         """The kinematics of the contacts ``index`` only."""

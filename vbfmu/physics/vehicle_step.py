@@ -47,26 +47,23 @@ class VehicleStepper:
         self.kinematics = ContactKinematics(x_ref0, tuple(vehicle.offsets), speed)
         M, Ct, Kt = vehicle.rigid_ground_matrices()
         S = vehicle.contact_selector()
-        k, c = vehicle.k_tire, vehicle.c_tire
         if nv:
             self.A, Minv = lti_state_matrices(M, Ct, Kt)
         else:
             self.A, Minv = np.zeros((0, 0)), np.zeros((0, 0))
-        B = np.zeros((2 * nv, 2 * nc))
-        B[nv:, :nc] = Minv @ S.T * k
-        B[nv:, nc:] = Minv @ S.T * c
-        self.B = B
+        tm = vehicle.tyre_map(gravity)
+        # the ground drives the vehicle through the tires: u'' += M^-1 S^T Hg [w; wd]
+        drive = Minv @ S.T @ tm.Hg
+        self.B = np.vstack([np.zeros((nv, 2 * nc)), drive])
         self.jump = Minv @ S.T  # velocity jump per unit impulse at each contact
         self._props: dict = {}
         # outputs [F, der_F, u, u'] = Y @ [u; u'; w; wd; der_w; der_wd] + y0
-        tm = vehicle.tyre_map(gravity)
         Hu, Hv = tm.Hz[:, :nv], tm.Hz[:, nv:]
         Hw, Hwd = tm.Hg[:, :nc], tm.Hg[:, nc:]
         Z = np.zeros((nc, nc))
         F = np.hstack([tm.Hz, tm.Hg, Z, Z])
         # u'' = Uacc @ y (the equations of motion), F' = Hz [u'; u''] + Hg [der_w; der_wd]
-        Uacc = np.hstack([-Minv @ Kt, -Minv @ Ct, Minv @ S.T * k, Minv @ S.T * c,
-                          np.zeros((nv, 2 * nc))])
+        Uacc = np.hstack([-Minv @ Kt, -Minv @ Ct, drive, np.zeros((nv, 2 * nc))])
         dF = Hv @ Uacc
         dF[:, nv:2 * nv] += Hu
         dF[:, 2 * nv + 2 * nc:2 * nv + 3 * nc] += Hw
