@@ -461,6 +461,7 @@ def sweep_info(exp) -> dict:
         "vehicle": {"type": veh.name, "contacts": [c.name for c in veh.contacts],
                     "offsets_m": veh.offsets.tolist(),
                     "static_loads_N": veh.static_loads(exp.options.gravity).tolist()},
+        "dof_units": dict(veh.dof_units),
         "options": {"gravity": exp.options.gravity,
                     "convective_terms": exp.options.convective_terms},
         "speed_parameter": "alpha = v / (2 f_1 L), f_1 exact for the support",

@@ -19,23 +19,23 @@ LABELS = {"x1": "front wheel x1", "x2": "rear wheel x2", "xb": "body heave xb",
 
 
 
-def _unit(dof: str) -> str:
-    return "rad" if dof.startswith("theta") else "m"
-
-
 def _decorate(ax, study, axes: str, show_labels: bool):
     if axes == "log":
         ax.set_xscale("log")
     lo, hi = study.frf.omega.min(), study.frf.omega.max()
+    scale = np.log if axes == "log" else (lambda x: x)
     d = study.analysis.damped
     for r, i in enumerate(d.oscillatory()):
         wn = d.natural_frequency[i]
         if lo <= wn <= hi:
             ax.axvline(wn, color="0.5", ls=":", lw=0.8)
-            if show_labels:
-                ax.annotate(f"{wn:.1f}", (wn, 0.0), xycoords=("data", "axes fraction"),
-                            xytext=(2, 3 + 9 * (r % 2)), textcoords="offset points",
-                            fontsize=7, color="0.35")
+            if show_labels:  # inside the axes, staggered, right-aligned near the right edge
+                right = (scale(wn) - scale(lo)) > 0.8 * (scale(hi) - scale(lo))
+                ax.annotate(f"{wn:.1f}", (wn, 0.97 - 0.09 * (r % 3)),
+                            xycoords=("data", "axes fraction"),
+                            xytext=(-2 if right else 2, 0), textcoords="offset points",
+                            ha="right" if right else "left", va="top", fontsize=7,
+                            color="0.35")
     ax.grid(True, which="both", alpha=0.3)
 
 
@@ -76,7 +76,8 @@ def amplitude_figure(study, dofs, axes: str = "linear"):
                         textcoords="offset points", fontsize=7, color="C3")
         if axes == "log":
             ax.set_yscale("log")
-        ax.set_ylabel(f"{LABELS.get(dof, dof)}\namplitude [{_unit(dof)}]", fontsize=8)
+        unit = study.vehicle.dof_units.get(dof, "m")
+        ax.set_ylabel(f"{LABELS.get(dof, dof)}\namplitude [{unit}]", fontsize=8)
 
     return _frf_figure(study, dofs, axes, panel,
                        f"{study.name}: amplitude response, road y0 = {study.y0:g} m, "

@@ -36,16 +36,26 @@ def plot_daf_vs_speed(sweep, path) -> Path:
     nrow = 2 if acc_cols else 1
     fig, axes = plt.subplots(nrow, 1, figsize=(10.5, 4.2 * nrow), sharex=True, squeeze=False)
     ax = axes[0, 0]
-    marker = "o" if v.size <= 40 else None
-    for c in daf_cols:
+    few = v.size <= 40
+    # curves that coincide (the front and rear force of a symmetric car) stay visible:
+    # each its own line style and hollow marker, the later ones drawn thinner on top
+    styles = ("-", "--", "-.", ":")
+    annotated: set = set()
+    markers = ("o", "s", "^", "v", "D")
+    for n, c in enumerate(daf_cols):
         label = _LABELS.get(c, f"contact force {c[len('DAF_F_'):]}" if c.startswith("DAF_F_")
                             else c)
         y = sweep.column(c)
-        ax.plot(v, y, marker=marker, ms=3.5, label=label)
+        ax.plot(v, y, ls=styles[n % len(styles)], lw=max(0.8, 2.0 - 0.4 * n),
+                marker=markers[n % len(markers)] if few else None, ms=5 - 0.6 * (n % 4),
+                mfc="none", label=label)
         if np.any(np.isfinite(y)) and np.nanmax(y) - np.nanmin(y) > 1e-6:
             i = int(np.nanargmax(y))
-            ax.annotate(f"{y[i]:.3f}", (v[i], y[i]), textcoords="offset points",
-                        xytext=(4, 4), fontsize=8)
+            label = f"{y[i]:.3f}"
+            if (v[i], label) not in annotated:  # coinciding curves: their peak once
+                annotated.add((v[i], label))
+                ax.annotate(label, (v[i], y[i]), textcoords="offset points",
+                            xytext=(4, 4), fontsize=8)
     ax.axhline(1.0, color="0.5", lw=0.8, ls=":")
     bad = [i for i, r in enumerate(sweep.rows) if r.get("status") != "success"]
     for i in bad:
@@ -81,8 +91,10 @@ def plot_daf_vs_speed(sweep, path) -> Path:
         ax2 = axes[1, 0]
         for c in acc_cols:
             dof = c[len("acc_peak_"):]
-            unit = "rad/s$^2$" if dof.startswith("theta") else "m/s$^2$"
-            ax2.plot(v, sweep.column(c), marker=marker, ms=3.5, label=f"{dof}'' [{unit}]")
+            unit = "rad/s$^2$" if sweep.info.get("dof_units", {}).get(dof) == "rad" \
+                else "m/s$^2$"
+            ax2.plot(v, sweep.column(c), marker="o" if few else None, ms=3.5,
+                     label=f"{dof}'' [{unit}]")
         ax2.set_ylabel("peak vehicle acceleration")
         ax2.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     axes[-1, 0].set_xlabel("vehicle speed v [m/s]")
