@@ -8,9 +8,11 @@ from pydantic import BaseModel, ConfigDict, Field
 
 
 class Strict(BaseModel):
-    """Base of every schema section: unknown keys are errors, values are immutable."""
+    """Base of every schema section: unknown keys are errors, values are immutable, and
+    types are not converted (``m: true``, ``m: "2500"``, ``gravity: 1`` are errors; an
+    integer is a valid float)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]

@@ -10,7 +10,7 @@ from __future__ import annotations
 from functools import lru_cache
 from typing import Annotated, Literal
 
-from pydantic import Field, create_model, model_validator
+from pydantic import AfterValidator, Field, create_model, model_validator
 
 from ..cosim.settings import MasterSettings
 from ..fmu.settings import FmuSettings
@@ -158,6 +158,31 @@ class CompareConfig(Strict):
     tolerance: dict[str, Positive] = Field(default_factory=dict)
 
 
+_BAD_CHARS = set('/\\:*?"<>|')
+
+
+def folder_name_problem(name: str) -> str | None:
+    """Why ``name`` cannot be a result folder's name (``results/<name>/``), or None."""
+    if not name:
+        return "empty"
+    if len(name) > 100:
+        return "longer than 100 characters"
+    if name in (".", "..") or name.startswith((".", "-", " ")) or name.endswith((" ", ".")):
+        return "it must not start with '.', '-' or a space, nor end with '.' or a space"
+    bad = sorted({c for c in name if c in _BAD_CHARS or not c.isprintable()})
+    if bad:
+        return f"it must not contain {' '.join(repr(c) for c in bad)}"
+    return None
+
+
+def _folder_name(v):
+    if v is not None:
+        why = folder_name_problem(v)
+        if why is not None:
+            raise ValueError(f"{v!r} cannot name the result folder: {why}")
+    return v
+
+
 class Experiment(Strict):
     """A whole experiment file.
 
@@ -166,7 +191,8 @@ class Experiment(Strict):
     which plugs in the union of the types registered now.
     """
 
-    name: str | None = None
+    name: Annotated[str | None, AfterValidator(_folder_name)] = Field(
+        None, description="names the result folder results/<name>/ (default: the file name)")
     description: str = ""
     vehicle: VehicleBase
     bridge: BridgeConfig | None = None

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import yaml
 from pydantic import ValidationError
 
 from ..errors import ConfigError
-from .experiment import Experiment, experiment_model
+from .experiment import Experiment, experiment_model, folder_name_problem
 
 
 def _loc(loc) -> str:
@@ -52,6 +53,20 @@ def _message(err: dict) -> str:
         return f"unknown type {ctx.get('tag')!r}; allowed: {ctx.get('expected_tags')}"
     if kind == "literal_error":
         return f"got {err.get('input')!r}; allowed: {ctx.get('expected')}"
+    inp = err.get("input")
+    if kind in ("float_type", "int_type") and isinstance(inp, str):
+        try:
+            float(inp.replace("_", ""))
+            return (f"a number, not text: write it without quotes, e.g. 5.0e+5 "
+                    f"(got {inp!r})")
+        except ValueError:
+            pass
+    if kind in ("float_type", "int_type") and isinstance(inp, bool):
+        return f"a number, not a Boolean (got {inp!r})"
+    if kind == "bool_type":
+        return f"true or false (got {inp!r})"
+    if kind == "int_from_float" or (kind == "int_type" and isinstance(inp, float)):
+        return f"a whole number (got {inp!r})"
     msg = err.get("msg", "invalid value")
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
@@ -78,11 +93,110 @@ def validate_experiment(data, source: str = "<experiment>") -> Experiment:
         raise ConfigError(msg, source, where or None) from None
     exp = exp.model_copy(update={"source": source})
     if exp.name is None:
-        exp = exp.model_copy(update={"name": Path(source).stem})
+        stem = Path(source).stem
+        why = folder_name_problem(stem)
+        if why is not None:
+            raise ConfigError(f"the file name {stem!r} cannot name the result folder "
+                              f"({why}); set 'name:'", source, "name")
+        exp = exp.model_copy(update={"name": stem})
     from ..scenario import check_sections
 
     check_sections(exp)  # the sections against each other (raises ConfigError)
     return exp
+
+
+#: an experiment file larger than this is refused (no experiment needs more)
+MAX_FILE_BYTES = 4 << 20
+#: most YAML nodes an experiment may expand to (aliases included)
+MAX_NODES = 200_000
+
+# YAML 1.2 floats: PyYAML (YAML 1.1) reads 5e5 and 1e-6, without a dot, as strings
+_FLOAT_12 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?(?:[eE][-+]?[0-9]+)?
+                          |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                          |[-+]?\.(?:inf|Inf|INF)
+                          |\.(?:nan|NaN|NAN))$""", re.X)
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys and reads YAML 1.2 floats (``5e5``)."""
+
+
+_Loader.yaml_implicit_resolvers = {k: list(v) for k, v in
+                                   yaml.SafeLoader.yaml_implicit_resolvers.items()}
+for _ch in list("-+0123456789."):
+    _Loader.yaml_implicit_resolvers[_ch] = [
+        (tag, rx) for tag, rx in _Loader.yaml_implicit_resolvers.get(_ch, [])
+        if tag != "tag:yaml.org,2002:float"]
+    _Loader.yaml_implicit_resolvers[_ch].append(("tag:yaml.org,2002:float", _FLOAT_12))
+# integers keep their own resolver, which comes first for digits-only text
+for _ch in list("-+0123456789"):
+    rs = _Loader.yaml_implicit_resolvers[_ch]
+    rs.sort(key=lambda r: r[0] != "tag:yaml.org,2002:int")
+
+
+class DuplicateKey(yaml.YAMLError):
+    def __init__(self, key, mark, first):
+        self.problem = f"duplicate key {key!r} (first at line {first.line + 1})"
+        self.problem_mark = mark
+
+
+def _construct_mapping(loader, node, deep=False):
+    loader.flatten_mapping(node)
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        try:
+            hash(key)
+        except TypeError:
+            continue  # SafeConstructor reports unhashable keys itself
+        if key in seen:
+            raise DuplicateKey(key, key_node.start_mark, seen[key])
+        seen[key] = key_node.start_mark
+    return loader.construct_mapping(node, deep=deep)
+
+
+def _mapping(loader, node):
+    data = {}
+    yield data
+    data.update(_construct_mapping(loader, node))
+
+
+_Loader.add_constructor("tag:yaml.org,2002:map", _mapping)
+
+
+def _count_nodes(data, limit: int) -> int:
+    """Nodes of ``data`` counting every alias expansion (stops at ``limit``)."""
+    n, stack = 0, [data]
+    while stack and n <= limit:
+        x = stack.pop()
+        n += 1
+        if isinstance(x, dict):
+            stack.extend(x.keys())
+            stack.extend(x.values())
+        elif isinstance(x, list):
+            stack.extend(x)
+    return n
+
+
+def parse_yaml(text: str, src: str):
+    """The YAML document in ``text`` (ConfigError naming ``src`` and the line)."""
+    try:
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else None
+        if where is None and getattr(exc, "position", None) is not None:
+            where = f"character {exc.position + 1}"
+        problem = getattr(exc, "problem", None) or getattr(exc, "reason", None) \
+            or "malformed YAML"
+        problem = " ".join(str(problem).split())
+        raise ConfigError(f"malformed YAML: {problem}", src, where) from None
+    except RecursionError:
+        raise ConfigError("malformed YAML: nested too deeply", src) from None
+    if _count_nodes(data, MAX_NODES) > MAX_NODES:
+        raise ConfigError(f"more than {MAX_NODES} values (aliases expanded): not an "
+                          "experiment", src)
+    return data
 
 
 def load_experiment(path) -> Experiment:
@@ -91,20 +205,28 @@ def load_experiment(path) -> Experiment:
     Raises
     ------
     ConfigError
-        File missing or unreadable, malformed YAML, unknown key, wrong type, missing or
-        non-physical value: the message names the file and the key.
+        File missing or unreadable, not UTF-8 text, malformed YAML, a duplicate key, an
+        unknown key, a wrong type, a missing or non-physical value: the message names the
+        file and the key.
     """
     p = Path(path)
     src = str(path)
+    if p.is_dir():
+        raise ConfigError("is a folder, not an experiment file", src)
     if not p.is_file():
         raise ConfigError("experiment file not found", src)
     try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise ConfigError(f"malformed YAML: {problem}", src, where) from None
+        if p.stat().st_size > MAX_FILE_BYTES:
+            raise ConfigError(f"file larger than {MAX_FILE_BYTES >> 20} MiB: not an "
+                              "experiment", src)
+        raw = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"cannot read file: {exc.strerror}", src) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[:exc.start].count(b"\n") + 1
+        raise ConfigError(f"not UTF-8 text: byte 0x{raw[exc.start]:02x} cannot be read "
+                          "(save the file as UTF-8)", src, f"line {line}") from None
+    data = parse_yaml(text, src)
     return validate_experiment(data if data is not None else {}, src)

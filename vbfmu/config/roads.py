@@ -177,7 +177,8 @@ class CsvRoadConfig(Strict):
 class ISO8608RoadConfig(Strict):
     """Random roughness of ISO 8608 class A-H, reproducible from ``seed``."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True,
+                              populate_by_name=True)
 
     profile: Literal["iso8608"]
     road_class: Literal["A", "B", "C", "D", "E", "F", "G", "H"] = Field(

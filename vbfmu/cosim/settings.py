@@ -48,13 +48,13 @@ class MasterSettings:
     algorithm: Annotated[str, Strict(), AfterValidator(_registered_algorithm),
                          Field(description="coupling algorithm (vbfmu.cosim.ALGORITHMS)")
                          ] = "gauss-seidel"
-    step: Annotated[float, Field(gt=0, allow_inf_nan=False,
+    step: Annotated[float, Strict(), Field(gt=0, allow_inf_nan=False,
                                  description="communication step h [s]")] = 1e-3
     extrapolation: Annotated[int, Strict(), Field(ge=0, le=2, description=(
         "input extrapolation order"))] = 1
     iterations: Annotated[int, Strict(), Field(ge=1, le=100, description=(
         "max iterations (iterative scheme)"))] = 3
-    iteration_tol: Annotated[float, Field(gt=0, allow_inf_nan=False, description=(
+    iteration_tol: Annotated[float, Strict(), Field(gt=0, allow_inf_nan=False, description=(
         "relative fixed-point tolerance"))] = 1e-10
     use_rates: Annotated[bool, Strict(), Field(description=(
         "extrapolate with the rates the FMUs output (false: finite differences of past "

@@ -63,7 +63,7 @@ class MonolithicSettings:
 
     method: Annotated[MethodName, Field(
         description="integration method (vbfmu.monolithic.settings.METHODS)")] = "DOP853"
-    rtol: Annotated[float, Field(gt=0, lt=1, allow_inf_nan=False,
+    rtol: Annotated[float, Strict(), Field(gt=0, lt=1, allow_inf_nan=False,
                                  description="relative tolerance")] = 1e-9
-    atol: Annotated[float, Field(gt=0, allow_inf_nan=False,
+    atol: Annotated[float, Strict(), Field(gt=0, allow_inf_nan=False,
                                  description="absolute tolerance [m, m/s]")] = 1e-12
