@@ -196,6 +196,7 @@ def check_sections(exp):
         if key not in names:
             allowed = ", ".join(sorted(names)) or "none (this vehicle has no DOFs)"
             raise ConfigError(f"unknown DOF; allowed: {allowed}", src, f"vehicle.initial.{key}")
+    _check_conditioning(vehicle, vc, src)
     offs = vehicle.offsets
     omin = float(offs.min())
     span = float(offs.max() - omin)
@@ -223,6 +224,51 @@ def check_sections(exp):
                               "(a moving force); use a vehicle with DOFs", src,
                               "events.impulse.contact")
     return vehicle, bridge
+
+
+#: largest condition number of the vehicle's mass and stiffness matrices a run accepts
+MAX_CONDITION = 1e12
+#: largest initial mechanical energy [J] (headroom below float overflow for the run)
+MAX_ENERGY = 1e200
+
+
+def _check_conditioning(vehicle, vc, src) -> None:
+    """The vehicle's M and K (tires included) must be invertible to working precision: a
+    mass or stiffness 1e-300 times the others passes the schema (> 0) but makes every
+    solver fail."""
+    if not vehicle.nv:
+        return
+    M, _, K = vehicle.rigid_ground_matrices()
+    params = vc.vehicle_type().params
+    for mat, what, unit in ((M, "mass", "kg"), (K, "stiffness (tires included)", "N/m")):
+        with np.errstate(all="ignore"):
+            cond = float(np.linalg.cond(mat))
+        if not (cond < MAX_CONDITION):
+            vals = {p.name: abs(float(getattr(vc, p.name))) for p in params
+                    if p.unit.startswith(unit) and getattr(vc, p.name, 0)}
+            worst = None
+            if vals:
+                logs = {k: np.log10(v) for k, v in vals.items()}
+                mean = sum(logs.values()) / len(logs)
+                worst = max(logs, key=lambda k: abs(logs[k] - mean))
+            raise ConfigError(
+                f"the {what} matrix is singular to working precision (condition number "
+                f"{cond:.3g} > {MAX_CONDITION:g}): {', '.join(sorted(vals)) or 'its entries'}"
+                " are too far apart in size", src, f"vehicle.{worst}" if worst else "vehicle")
+
+
+def _check_initial_energy(vehicle, u0, ud0, initial, src) -> None:
+    """The initial state must leave the run room below floating-point overflow
+    (``y1: 1e300`` overflows in the first step)."""
+    if not vehicle.nv or not initial:
+        return
+    M, _, K = vehicle.rigid_ground_matrices()
+    with np.errstate(all="ignore"):
+        E = 0.5 * float(ud0 @ M @ ud0) + 0.5 * float(u0 @ K @ u0)
+    if not (abs(E) <= MAX_ENERGY):
+        key = max(initial, key=lambda k: abs(initial[k]))
+        raise ConfigError(f"initial state too large: its energy ({E:.3g} J) would overflow "
+                          f"the run (limit {MAX_ENERGY:g} J)", src, f"vehicle.initial.{key}")
 
 
 def build_scenario(exp) -> Scenario:
@@ -264,6 +310,12 @@ def build_scenario(exp) -> Scenario:
                           f"{t_start:g} s", src, end_key)
     if exp.time.output_dt > t_end - t_start:
         raise ConfigError("output_dt is longer than the time span", src, "time.output_dt")
+    from .sizing import check_output_size
+
+    n = bridge.n if bridge is not None else 0
+    check_output_size(t_start, t_end, exp.time.output_dt,
+                      2 + 4 * vehicle.nv + 3 * n + 3 * vehicle.nc, src,
+                      end_key if end_key == "time.t_end" else "vehicle.speed or time.t_end")
 
     impulse = None
     ic = exp.events.impulse
@@ -285,6 +337,7 @@ def build_scenario(exp) -> Scenario:
 
     u0 = np.array([vc.initial.get(d, 0.0) for d in vehicle.dofs], dtype=float)
     ud0 = np.array([vc.initial.get(d + "_dot", 0.0) for d in vehicle.dofs], dtype=float)
+    _check_initial_energy(vehicle, u0, ud0, vc.initial, src)
     events = _event_times(model, t_start, t_end, impulse)
     t_out, out_event = with_event_samples(output_grid(t_start, t_end, exp.time.output_dt),
                                           events)
