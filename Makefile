@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 
 ## demo: build the FMUs, run the seed experiments, write results/ and plots
 demo: $(STAMP)
-	$(BIN)/vbfmu demo --out results
+	$(BIN)/vbfmu demo --out results --overwrite
 
 ## test: lint, then the whole test suite
 test: $(STAMP) lint

@@ -17,7 +17,12 @@ SEED = "experiments/seed_bridge.yaml"
 def fake_slaves(monkeypatch):
     import vbfmu.cosim as cosim
 
-    monkeypatch.setattr(cosim, "run_cosim", functools.partial(cosim.run_cosim, backend="inprocess"))
+    monkeypatch.setattr(cosim, "run_cosim", functools.partial(_inprocess, cosim.run_cosim))
+
+
+def _inprocess(real, *args, **kw):
+    """``run_cosim`` on the in-process slaves, whatever backend the command asks for."""
+    return real(*args, **{**kw, "backend": "inprocess"})
 
 
 def test_compare_passes_within_tolerance(tmp_path, capsys):
@@ -82,7 +87,7 @@ def test_run_with_a_failing_fmu_writes_a_partial_result_and_exits_1(tmp_path, ca
     from vbfmu.cosim import live_slaves
     from vbfmu.cosim.overrides import with_overrides
 
-    real = cosim.run_cosim.func  # the fixture's partial(run_cosim, backend="inprocess")
+    real = cosim.run_cosim.args[0]  # the fixture's partial(_inprocess, run_cosim)
 
     def failing(scenario, settings=None, **kw):
         def inject(role, slave):
@@ -93,7 +98,7 @@ def test_run_with_a_failing_fmu_writes_a_partial_result_and_exits_1(tmp_path, ca
         kw.setdefault("wrap", inject)
         return real(scenario, settings, **kw)
 
-    monkeypatch.setattr(cosim, "run_cosim", functools.partial(failing, backend="inprocess"))
+    monkeypatch.setattr(cosim, "run_cosim", functools.partial(_inprocess, failing))
     exp = tmp_path / "short.yaml"
     import yaml
 

@@ -69,7 +69,8 @@ def test_modal_accepts_an_omega_grid_given_directly(tmp_path, capsys):
     assert main(["modal", str(p), "--out", str(tmp_path / "o"), "--quiet", "--no-plots",
                  "--method", "direct"]) == 0
     assert capsys.readouterr().out == ""
-    assert sorted(f.name for f in (tmp_path / "o").iterdir()) == ["frf.csv", "summary.json"]
+    names = sorted(f.name for f in (tmp_path / "o").iterdir())
+    assert names == [".vbfmu-result", "frf.csv", "summary.json"]
     data = np.loadtxt(tmp_path / "o" / "frf.csv", delimiter=",", skiprows=1)
     np.testing.assert_allclose(data[:, :2], [[1.0, 10.0], [10.0, 100.0], [100.0, 1000.0]])
 

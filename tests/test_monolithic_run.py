@@ -182,8 +182,8 @@ def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
     import vbfmu.cosim as cosim
 
     real = cosim.run_cosim
-    monkeypatch.setattr(cosim, "run_cosim", lambda sc, settings=None, progress=None: real(
-        sc, settings, progress=False, backend="inprocess"))
+    monkeypatch.setattr(cosim, "run_cosim", lambda sc, settings=None, progress=None, **kw:
+                        real(sc, settings, progress=False, backend="inprocess"))
     exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
     assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
     assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),

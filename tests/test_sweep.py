@@ -299,7 +299,8 @@ def test_cli_writes_csv_summary_and_plot(tmp_path, capsys):
     assert s["maxima"]["DAF_w_mid"]["speed_m_s"] in [float(r["speed_m_s"]) for r in rows]
     png = (out / "daf_vs_speed.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
-    assert not list(out.glob(".*"))  # no temporary files left behind
+    assert [p.name for p in out.glob(".*")] == [".vbfmu-result"]  # no temporary files
+    assert not list(out.parent.glob(f".{out.name}.*"))  # nor beside the folder
 
 
 def test_a_failed_run_is_marked_and_exits_1(tmp_path, monkeypatch, capsys):

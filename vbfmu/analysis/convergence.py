@@ -97,7 +97,7 @@ def convergence_study(exp, steps, algorithms, orders, reference, channels,
                                                "master.extrapolation": p})
                 try:
                     res = run_cosim(build_scenario(variant), variant.master, fmu_dir=fmu_dir,
-                                    progress=False)
+                                    backend=variant.fmu.backend, progress=False)
                     if not res.success:
                         raise VbfmuError(f"{alg}, order {p}, h = {h:g} s: {res.message}")
                     cmp = res.compare(reference, list(channels))

@@ -313,6 +313,10 @@ def run_speed(exp, v: float) -> dict:
     st = static_reference(br, veh.offsets, P, float(kin.reference(sc.t_start)),
                           float(kin.reference(sc.t_end)))
     res = solve_monolithic(sc, rtol=sw.rtol, atol=sw.atol, method=sw.method).on_grid()
+    if res.info.get("interrupted"):  # Ctrl-C / SIGTERM stops the whole sweep
+        from ..interrupts import Interrupted
+
+        raise Interrupted(res.info["interrupted"])
     ok = res.time.size > 0 and res.status != "failed"
     nan = float("nan")
     t = res.time
@@ -479,6 +483,21 @@ def sweep_info(exp) -> dict:
     }
 
 
+def check_sweep(exp, speeds=None) -> np.ndarray:
+    """Check a sweep before any work: the section, the speeds, and the slowest and the
+    fastest speed's run (scenario, output size, solver cost). Returns the speeds."""
+    _check(exp)
+    v = np.asarray(exp.sweep.speeds.values() if speeds is None else speeds, dtype=float)
+    if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v) & (v > 0)):
+        raise ConfigError("speeds must be finite and > 0 m/s", exp.source, "sweep.speeds")
+    from ..scenario import build_scenario
+    from ..sizing import check_monolithic
+
+    for vi in (v.min(), v.max()):  # bad input fails before any work
+        check_monolithic(build_scenario(_speed_experiment(exp, float(vi))), exp.sweep.method)
+    return v
+
+
 def sweep_experiment(exp, speeds=None, jobs: int = 1, progress=None) -> SweepResult:
     """Run the speed sweep of ``exp``.
 
@@ -504,16 +523,9 @@ def sweep_experiment(exp, speeds=None, jobs: int = 1, progress=None) -> SweepRes
         No sweep section or bridge, no constant load, ``time.t_end`` set, a speed <= 0,
         jobs < 1, or any error of the single runs (checked before any run).
     """
-    _check(exp)
-    v = np.asarray(exp.sweep.speeds.values() if speeds is None else speeds, dtype=float)
-    if v.ndim != 1 or v.size == 0 or not np.all(np.isfinite(v) & (v > 0)):
-        raise ConfigError("speeds must be finite and > 0 m/s", exp.source, "sweep.speeds")
+    v = check_sweep(exp, speeds)
     if int(jobs) != jobs or jobs < 1:
         raise ConfigError(f"jobs must be an integer >= 1, got {jobs!r}", exp.source, "--jobs")
-    from ..scenario import build_scenario
-
-    for vi in (v.min(), v.max()):  # bad input fails before any work
-        build_scenario(_speed_experiment(exp, float(vi)))
     wall0 = _time.perf_counter()
     rows = []
     if jobs == 1 or v.size == 1:
@@ -525,10 +537,14 @@ def sweep_experiment(exp, speeds=None, jobs: int = 1, progress=None) -> SweepRes
         with ProcessPoolExecutor(max_workers=min(int(jobs), v.size)) as pool:
             data = exp.model_dump(exclude={"source"})
             jobs_ = [(data, exp.source, float(vi)) for vi in v]
-            for r in pool.map(_run_speed_job, jobs_):
-                rows.append(r)
-                if progress:
-                    progress(r)
+            try:
+                for r in pool.map(_run_speed_job, jobs_):
+                    rows.append(r)
+                    if progress:
+                        progress(r)
+            except BaseException:  # an interrupt: do not wait for the speeds not started
+                pool.shutdown(wait=False, cancel_futures=True)
+                raise
     info = sweep_info(exp)
     info["wall_time_s"] = _time.perf_counter() - wall0
     info["jobs"] = int(jobs)

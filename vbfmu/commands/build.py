@@ -36,18 +36,23 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..config import load_experiment
     from ..fmu import ensure_fmus
-    from ..fmu.build import fmu_key
+    from ..outdir import check_writable_dir
     from ..scenario import build_scenario
 
     exp = load_experiment(args.experiment or SEED_EXPERIMENT)
     sc = build_scenario(exp)
-    out = Path(args.out)
-    before = {p: fmu_key(p) for p in out.glob("*.fmu")} if out.is_dir() else {}
+    out = check_writable_dir(args.out, "--out")
+    before = {p: _stamp(p) for p in out.glob("*.fmu")}
     fmus = ensure_fmus(sc, out, force=args.force, step=exp.master.step)
     for role, path in fmus.items():
         if path is None:
             continue
-        state = "up to date" if before.get(path) == fmu_key(path) and not args.force \
-            else "built"
+        state = "up to date" if before.get(path) == _stamp(path) else "built"
         print(f"{role}: {path} ({state})")
     return 0
+
+
+def _stamp(p: Path):
+    """What changes when a file is rewritten (the builds replace files atomically)."""
+    st = p.stat()
+    return st.st_ino, st.st_mtime_ns, st.st_size

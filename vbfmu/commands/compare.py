@@ -14,6 +14,15 @@ import dataclasses
 import sys
 from pathlib import Path
 
+from ._common import (
+    add_overwrite,
+    add_progress,
+    monolithic_settings,
+    progress_choice,
+    result_dir,
+    stop_if_interrupted,
+)
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -28,7 +37,7 @@ def register(subparsers) -> None:
     )
     p.add_argument("experiment", help="experiment YAML file")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output directory (default results/<name>/compare/)")
+                   help="output directory (default results/<name>_compare/)")
     add_master_overrides(p)
     p.add_argument("--rtol", type=float, default=None,
                    help="monolithic relative tolerance (default monolithic.rtol)")
@@ -38,6 +47,8 @@ def register(subparsers) -> None:
     p.add_argument("--all", action="store_true",
                    help="print every channel, not only those with a tolerance")
     p.add_argument("--no-plots", action="store_true", help="skip the overlay plots")
+    add_overwrite(p)
+    add_progress(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -66,23 +77,44 @@ def overridden(exp, args):
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.compare import compare_results
+    from ..analysis.compare import resolve_tolerances
     from ..config import load_experiment
+    from ..scenario import build_scenario
+
+    exp = overridden(load_experiment(args.experiment), args)
+    sc = build_scenario(exp)
+    from ..commands.run import channel_names
+    from ..outdir import check_writable_dir
+    from ..sizing import check_cosim, check_monolithic
+
+    resolve_tolerances(dict(exp.compare.tolerance), channel_names(sc), exp.source)
+    settings = monolithic_settings(exp, args.rtol, args.atol)
+    check_monolithic(sc, settings.method)
+    check_cosim(sc, exp.master.step, exp.fmu.backend)
+    if exp.fmu.backend != "inprocess":
+        check_writable_dir(args.fmu_dir, "--fmu-dir")
+    out = result_dir(args.out or Path("results") / f"{sc.name}_compare", args,
+                     "compare").prepare()
+    with out:
+        return _compare(args, exp, sc, settings, out)
+
+
+def _compare(args, exp, sc, settings, out) -> int:
+    from ..analysis.compare import compare_results
     from ..cosim import run_cosim
     from ..errors import VbfmuError
     from ..monolithic import solve_monolithic
     from ..plots.compare import plot_overlay
     from ..results import write_json
-    from ..scenario import build_scenario
 
-    exp = overridden(load_experiment(args.experiment), args)
-    sc = build_scenario(exp)
-    out = Path(args.out) if args.out else Path("results") / sc.name / "compare"
-    ref = solve_monolithic(sc, exp.monolithic, rtol=args.rtol, atol=args.atol)
+    progress = progress_choice(args)
+    ref = solve_monolithic(sc, settings, progress=progress)
+    stop_if_interrupted(ref)
     if not ref.success:
         raise VbfmuError(f"monolithic solver {ref.status}: {ref.message}")
-    cos = run_cosim(sc, exp.master, fmu_dir=args.fmu_dir,
-                    progress=False if args.quiet else None)
+    cos = run_cosim(sc, exp.master, backend=exp.fmu.backend, fmu_dir=args.fmu_dir,
+                    progress=progress)
+    stop_if_interrupted(cos)
     if not cos.success:
         raise VbfmuError(f"co-simulation {cos.status}: {cos.message}")
     cmp = compare_results(cos, ref, exp.compare.tolerance, exp.source)
@@ -100,8 +132,8 @@ def run(args: argparse.Namespace) -> int:
         verdict = "" if r["pass"] is None else ("ok" if r["pass"] else "EXCEEDED")
         print(f"{r['channel']:<24}{r['peak']:>12.4e}{r['max_abs']:>14.3e}"
               f"{r['rel_peak']:>11.2e}{r['rel_l2']:>11.2e}{t:>11}  {verdict}")
-    out.mkdir(parents=True, exist_ok=True)
-    files = [write_json(out / "compare.json", {
+    d = out.tmp
+    files = [write_json(d / "compare.json", {
         "experiment": sc.name, "source": exp.source, "master": dataclasses.asdict(m),
         "monolithic": ref.info.get("error_control"),
         "wall_time_s": {"cosim": cos.info.get("wall_time_s"),
@@ -111,8 +143,10 @@ def run(args: argparse.Namespace) -> int:
         plot_names = [r["channel"] for r in rows if r["tolerance"] is not None] or \
             [r["channel"] for r in rows
              if r["channel"].startswith("vehicle.") or r["channel"] == "bridge.w_mid"][:6]
-        files.append(plot_overlay(cos, ref, plot_names, out / "compare.png", tol, head,
+        files.append(plot_overlay(cos, ref, plot_names, d / "compare.png", tol, head,
                                   sc.vehicle.dof_units))
+    files = [out.final(f) for f in files]
+    out.commit()
     print("wrote " + ", ".join(str(f) for f in files))
     worst = cmp.worst()
     if worst is not None:

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ._common import add_overwrite, monolithic_settings, result_dir, stop_if_interrupted
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -44,20 +46,17 @@ def register(subparsers) -> None:
     p.add_argument("--atol", type=float, default=1e-15,
                    help="monolithic reference absolute tolerance (default 1e-15)")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output directory (default results/<name>/convergence/)")
+                   help="output directory (default results/<name>_convergence/)")
     p.add_argument("--fmu-dir", default="fmus", help="FMU build/cache directory")
     p.add_argument("--no-plots", action="store_true", help="skip the log-log plot")
+    add_overwrite(p)
 
 
 def run(args: argparse.Namespace) -> int:
     from ..analysis.compare import resolve_tolerances
-    from ..analysis.convergence import convergence_study
     from ..config import load_experiment
     from ..cosim.overrides import with_overrides
-    from ..errors import ConfigError, VbfmuError
-    from ..monolithic import solve_monolithic
-    from ..plots.convergence import plot_convergence
-    from ..results import write_json
+    from ..errors import ConfigError
     from ..scenario import build_scenario
 
     exp = load_experiment(args.experiment)
@@ -70,7 +69,35 @@ def run(args: argparse.Namespace) -> int:
                           exp.source, "master.step")
     algorithms = args.algorithms or [exp.master.algorithm]
     sc = build_scenario(exp)
-    ref = solve_monolithic(sc, exp.monolithic, rtol=args.rtol, atol=args.atol)
+    from ..commands.run import channel_names
+    from ..outdir import check_writable_dir
+    from ..sizing import check_cosim, check_monolithic
+
+    names = channel_names(sc)
+    if args.channels:
+        resolve_tolerances({c: 1.0 for c in args.channels}, names, exp.source)
+    resolve_tolerances(dict(exp.compare.tolerance), names, exp.source)
+    settings = monolithic_settings(exp, args.rtol, args.atol)
+    check_monolithic(sc, settings.method)
+    check_cosim(sc, min(steps), exp.fmu.backend)
+    if exp.fmu.backend != "inprocess":
+        check_writable_dir(args.fmu_dir, "--fmu-dir")
+    out = result_dir(args.out or Path("results") / f"{sc.name}_convergence", args,
+                     "convergence").prepare()
+    with out:
+        return _convergence(args, exp, sc, settings, steps, algorithms, out)
+
+
+def _convergence(args, exp, sc, settings, steps, algorithms, out) -> int:
+    from ..analysis.compare import resolve_tolerances
+    from ..analysis.convergence import convergence_study
+    from ..errors import VbfmuError
+    from ..monolithic import solve_monolithic
+    from ..plots.convergence import plot_convergence
+    from ..results import atomic_write, write_json
+
+    ref = solve_monolithic(sc, settings)
+    stop_if_interrupted(ref)
     if not ref.success:
         raise VbfmuError(f"monolithic reference {ref.status}: {ref.message}")
     names = list(ref.channels)
@@ -91,18 +118,19 @@ def run(args: argparse.Namespace) -> int:
         cells = "".join(f"{e:>12.3e}" if np.isfinite(e) else f"{'unstable':>12}"
                         for e in errs)
         print(f"{alg:<14}{p:>6}{cells}{order:>10.2f}{p + 1:>10d}")
-    out = Path(args.out) if args.out else Path("results") / sc.name / "convergence"
-    out.mkdir(parents=True, exist_ok=True)
-    csv_path = out / "convergence.csv"
-    with csv_path.open("w", newline="") as fh:
+    d = out.tmp
+    csv_path = d / "convergence.csv"
+    with atomic_write(csv_path) as fh:
         w = csv.DictWriter(fh, fieldnames=list(study.rows[0]))
         w.writeheader()
         w.writerows(study.rows)
     summary = {"experiment": sc.name, "steps": study.steps, "channels": chosen,
                "reference": {"rtol": args.rtol, "atol": args.atol},
                "results": study.summary()}
-    files = [csv_path, write_json(out / "convergence.json", summary)]
+    files = [csv_path, write_json(d / "convergence.json", summary)]
     if not args.no_plots:
-        files.append(plot_convergence(study.steps, table, out / "convergence.png", sc.name))
+        files.append(plot_convergence(study.steps, table, d / "convergence.png", sc.name))
+    files = [out.final(f) for f in files]
+    out.commit()
     print("wrote " + ", ".join(str(f) for f in files))
     return 0

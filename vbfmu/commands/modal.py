@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import argparse
 
+from ._common import add_overwrite, result_dir
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -33,21 +35,21 @@ def register(subparsers) -> None:
                         "(default, falls back to direct if ill-conditioned) or one batched "
                         "complex solve")
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_overwrite(p)
     p.add_argument("--quiet", action="store_true", help="do not print the report")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..analysis.report import run_study, text_report, write_outputs
     from ..config import load_experiment
-    from ..errors import ConfigError
 
     exp = load_experiment(args.experiment)
+    out = result_dir(args.out, args, "modal")
+    out.check()
     study = run_study(exp, method=args.method)
-    try:
-        paths = write_outputs(study, args.out, plots=not args.no_plots)
-    except OSError as exc:
-        raise ConfigError(f"cannot write the outputs: {exc.strerror or exc}", args.out,
-                          "--out") from None
+    with out.prepare():
+        paths = [out.final(p) for p in write_outputs(study, out.tmp, plots=not args.no_plots)]
+        out.commit()
     if not args.quiet:
         print(text_report(study), end="")
         print("wrote " + ", ".join(str(p) for p in paths))

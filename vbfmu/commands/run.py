@@ -1,16 +1,25 @@
 """``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment.
 
 Writes ``DIR/results.csv`` (time-first named channels, the same columns for both solvers),
-``DIR/summary.json`` (solver, status, wall time, counters, peaks, DAF) and the plots.
-Exit status: 0 success, 1 the run failed or stopped early (files are marked so), 2 bad
-input.
+``DIR/summary.json`` (solver, status, wall time, counters, peaks, DAF) and the plots, all
+into a temporary folder renamed to DIR at the end (docs/cli.md). Exit status: 0 success,
+1 the run failed or stopped early (files are marked so), 2 bad input (nothing done),
+130/143 interrupted by SIGINT/SIGTERM (the partial result is written and marked).
 """
 
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
+
+from ._common import (
+    add_overwrite,
+    add_progress,
+    exit_status,
+    monolithic_settings,
+    progress_choice,
+    result_dir,
+)
 
 
 def register(subparsers) -> None:
@@ -37,10 +46,27 @@ def register(subparsers) -> None:
     p.add_argument("--method", default=None, choices=("DOP853", "RK45", "Radau", "LSODA"),
                    help="monolithic: integration method (default monolithic.method)")
     p.add_argument("--no-plots", action="store_true", help="skip figures and GIF")
+    add_overwrite(p)
+    add_progress(p)
     p.add_argument("--quiet", action="store_true", help="no progress and no report")
 
 
+def channel_names(scenario) -> list[str]:
+    """The result channels of ``scenario`` (as both solvers write them), without a run."""
+    import numpy as np
+
+    from ..channels import make_channels
+
+    t = np.array([scenario.t_start])
+    n = scenario.bridge.n if scenario.bridge is not None else 0
+    nv = scenario.vehicle.nv
+    q = np.zeros((1, n)) if n else None
+    return list(make_channels(scenario, t, q, q, np.zeros((1, nv)), np.zeros((1, nv))))
+
+
 def run(args: argparse.Namespace) -> int:
+    from .. import _markers
+    from ..analysis.compare import resolve_tolerances
     from ..config import load_experiment
     from ..errors import ConfigError, VbfmuError
     from ..output import write_run
@@ -49,11 +75,19 @@ def run(args: argparse.Namespace) -> int:
     exp = load_experiment(args.experiment)
     solver = args.solver or exp.solver
     scenario = build_scenario(exp)
+    resolve_tolerances(dict(exp.compare.tolerance), channel_names(scenario), exp.source)
+    _markers.reached("loaded")
+    progress = progress_choice(args)
     if solver == "monolithic":
         from ..monolithic import solve_monolithic
+        from ..sizing import check_monolithic
 
-        result = solve_monolithic(scenario, exp.monolithic, rtol=args.rtol, atol=args.atol,
-                                  method=args.method)
+        settings = monolithic_settings(exp, args.rtol, args.atol, args.method)
+        check_monolithic(scenario, settings.method)
+        out = result_dir(args.out or Path("results") / scenario.name, args, "run").prepare()
+        with out:
+            result = solve_monolithic(scenario, settings, progress=progress)
+            paths = _write(out, result, scenario, args, write_run)
     else:
         if any(v is not None for v in (args.rtol, args.atol, args.method)):
             raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
@@ -63,10 +97,14 @@ def run(args: argparse.Namespace) -> int:
         except ImportError as exc:
             raise VbfmuError(f"co-simulation solver not available ({exc}); "
                              "use --solver monolithic") from None
-        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None)
+        from ..sizing import check_cosim
 
-    out = Path(args.out) if args.out else Path("results") / scenario.name
-    paths = write_run(result, scenario, out, plots=not args.no_plots)
+        backend = exp.fmu.backend
+        check_cosim(scenario, exp.master.step, backend)
+        out = result_dir(args.out or Path("results") / scenario.name, args, "run").prepare()
+        with out:
+            result = run_cosim(scenario, exp.master, backend=backend, progress=progress)
+            paths = _write(out, result, scenario, args, write_run)
     if not args.quiet:
         c = result.counters
         counters = ", ".join(f"{k} {v}" for k, v in c.items())
@@ -74,7 +112,15 @@ def run(args: argparse.Namespace) -> int:
         wall_s = f" in {wall:.3g} s" if isinstance(wall, float) else ""
         print(f"{scenario.name}: {result.solver} {result.status}{wall_s} ({counters})")
         print("wrote " + ", ".join(str(p) for p in paths))
-    if not result.success:
-        print(f"vbfmu: error: run {result.status}: {result.message}", file=sys.stderr)
-        return 1
-    return 0
+    return exit_status(result)
+
+
+def _write(out, result, scenario, args, write_run):
+    """Write the run into the temporary folder and move it into place; the final paths."""
+    from .. import _markers
+
+    _markers.reached("writing")
+    tmp_paths = write_run(result, scenario, out.tmp, plots=not args.no_plots)
+    final = [out.final(p) for p in tmp_paths]
+    out.commit(result.status)
+    return final

@@ -14,6 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from ._common import add_overwrite, result_dir
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -38,11 +40,11 @@ def register(subparsers) -> None:
     p.add_argument("--jobs", type=int, default=1, metavar="N",
                    help="worker processes, one speed each (default 1)")
     p.add_argument("--no-plots", action="store_true", help="skip the figure")
+    add_overwrite(p)
     p.add_argument("--quiet", action="store_true", help="no progress and no report")
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.sweep import sweep_experiment
     from ..config import load_experiment
     from ..errors import ConfigError
 
@@ -50,12 +52,16 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigError(f"must be >= 1, got {args.jobs}", None, "--jobs")
     exp = load_experiment(args.experiment)
     name = exp.name if exp.name.endswith("sweep") else f"{exp.name}_sweep"
-    out = Path(args.out) if args.out else Path("results") / name
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot create the output directory: {exc.strerror or exc}",
-                          str(out), "--out") from None
+    from ..analysis.sweep import check_sweep
+
+    check_sweep(exp)  # every speed's run is checked before any folder is made
+    out = result_dir(args.out or Path("results") / name, args, "sweep").prepare()
+    with out:
+        return _sweep(args, exp, out)
+
+
+def _sweep(args, exp, out) -> int:
+    from ..analysis.sweep import sweep_experiment
 
     def progress(r):
         if not args.quiet:
@@ -65,11 +71,8 @@ def run(args: argparse.Namespace) -> int:
                   flush=True)
 
     result = sweep_experiment(exp, jobs=args.jobs, progress=progress)
-    try:
-        paths = result.write(out, plots=not args.no_plots)
-    except OSError as exc:
-        raise ConfigError(f"cannot write the outputs: {exc.strerror or exc}", str(out),
-                          "--out") from None
+    paths = [out.final(p) for p in result.write(out.tmp, plots=not args.no_plots)]
+    out.commit("success" if result.success else "partial")
     if not args.quiet:
         for k, m in result.summary()["maxima"].items():
             print(f"max {k} = {m['max']:.4g} at v = {m['speed_m_s']:.4g} m/s "

@@ -119,16 +119,25 @@ def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str 
     ConfigError
         Master settings that do not fit the run.
     """
+    from .. import interrupts
+    from ..sizing import check_cosim
+
     if settings is None:
         settings = MasterSettings()
-    with contextlib.ExitStack() as stack:
+    check_cosim(scenario, settings.step, backend if fmus is None else "pythonfmu")
+    # signals only set a flag while FMUs load and run: a KeyboardInterrupt raised inside an
+    # FMU's own Python code would end as a failed FMI call (and a leaked unzip folder)
+    with interrupts.deferred(), contextlib.ExitStack() as stack:
         vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, backend,
                                                      settings.step)
+        interrupts.check()  # interrupted while loading: nothing to keep
         if wrap is not None:
             vehicle = wrap("vehicle", vehicle)
             ground = wrap("ground", ground)
         master = Master(scenario, vehicle, ground, vstart, gstart, settings, progress)
         result = master.run()
+        if interrupts.requested():
+            result.info["interrupted"] = interrupts.requested()
     def path_of(unit):
         unit = getattr(unit, "inner", unit)
         p = getattr(unit, "path", None)

@@ -17,9 +17,7 @@ signal never lands inside an FMU call and the run ends with what it has.
 from __future__ import annotations
 
 import math
-import signal
 import sys
-import threading
 
 import numpy as np
 
@@ -215,35 +213,27 @@ class StopSignals:
     """Within its ``with`` block, SIGINT (Ctrl-C) and SIGTERM set :attr:`requested` (the
     signal's name) instead of raising, so the loop stops between steps; a second signal
     raises ``KeyboardInterrupt`` at once. A signal the process ignores (a background job's
-    SIGINT) stays ignored. The handlers found are restored on exit."""
-
-    SIGNALS = ("SIGINT", "SIGTERM")
+    SIGINT) stays ignored. A thin view of :func:`vbfmu.interrupts.deferred`: a request
+    recorded before the loop (while the FMUs loaded) stops it at the first step."""
 
     def __init__(self):
-        self.requested: str | None = None
-        self._old: dict = {}
+        self._region = None
+
+    @property
+    def requested(self) -> str | None:
+        from .. import interrupts
+
+        return interrupts.requested()
 
     def __enter__(self):
-        if threading.current_thread() is threading.main_thread():
-            for name in self.SIGNALS:
-                sig = getattr(signal, name)
-                try:
-                    old = signal.getsignal(sig)
-                    if old is signal.SIG_IGN:
-                        continue
-                    signal.signal(sig, self._handler)
-                    self._old[sig] = old
-                except (ValueError, OSError):
-                    pass
+        from .. import interrupts
+
+        self._region = interrupts.deferred()
+        self._region.__enter__()
         return self
 
-    def _handler(self, signum, frame):
-        if self.requested:  # a second signal: give up at once
-            raise KeyboardInterrupt
-        self.requested = signal.Signals(signum).name
-
     def __exit__(self, *exc):
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-        self._old = {}
+        region, self._region = self._region, None
+        if region is not None:
+            region.__exit__(None, None, None)
         return False

@@ -211,24 +211,29 @@ class FmuSlave(SlaveBase):
         self._component = None
         self._initialized = False
         self._log = collections.deque(maxlen=20)
+        hint = "rebuild it with 'vbfmu build --force' or give another FMU file"
         if not path.is_file():
-            raise FmuCallError(self.name, "load", f"file not found: {path}")
+            raise FmuCallError(str(path), "load", "FMU file not found" if not path.is_dir()
+                               else "is a folder, not an FMU file")
         try:
             md = read_model_description(str(path))
         except Exception as exc:  # noqa: BLE001 - fmpy raises bare Exception/zip/xml errors
-            raise FmuCallError(self.name, "load",
-                               f"{path} is not a valid FMU: {exc}") from None
+            raise FmuCallError(str(path), "load",
+                               f"not a valid FMU ({' '.join(str(exc).split())}); {hint}") \
+                from None
         if md.fmiVersion != "2.0" or md.coSimulation is None:
-            raise FmuCallError(self.name, "load",
-                               f"{path} is not an FMI 2.0 co-simulation FMU")
+            raise FmuCallError(str(path), "load", "not an FMI 2.0 co-simulation FMU")
         self.model_description = md
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.variables = {v.name: v.causality for v in md.modelVariables}
         self._types = {v.name: v.type for v in md.modelVariables}
+        from .. import _markers, interrupts
+
         try:
-            self._unzip = tempfile.mkdtemp(prefix="vbfmu-")
+            self._unzip = interrupts.temporary(tempfile.mkdtemp(prefix="vbfmu-"))
             extract(str(path), unzipdir=self._unzip)
+            _markers.reached("fmu-load")
             self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
                                   modelIdentifier=md.coSimulation.modelIdentifier,
                                   instanceName=self.name)
@@ -240,7 +245,12 @@ class FmuSlave(SlaveBase):
             raise
         except Exception as exc:  # noqa: BLE001
             self._cleanup()
-            raise FmuCallError(self.name, "fmi2Instantiate", self._detail(str(exc))) from None
+            raise FmuCallError(f"{self.name} ({path})", "fmi2Instantiate",
+                               self._detail(" ".join(str(exc).split())) + f"; {hint}") \
+                from None
+        except BaseException:  # Ctrl-C, SIGTERM: nothing left allocated or unzipped
+            self._cleanup()
+            raise
         self._register()
 
     # -- logging and the status gate ---------------------------------------------------
@@ -278,9 +288,13 @@ class FmuSlave(SlaveBase):
         msgs = [m for s, m in self._log if s >= 1 and m]
         return head + (f"; FMU says: {' | '.join(msgs[-3:])}" if msgs else "")
 
+    def _who(self) -> str:
+        """The instance and its FMU file, for messages."""
+        return f"{self.name} ({self.path})"
+
     def _error(self, function: str, status: int) -> FmuCallError:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
-        err = FmuCallError(self.name, function, self._detail(f"status {label}"))
+        err = FmuCallError(self._who(), function, self._detail(f"status {label}"))
         err.status = label
         return err
 
@@ -294,7 +308,7 @@ class FmuSlave(SlaveBase):
         except FmuCallError:
             raise
         except Exception as exc:  # noqa: BLE001 - fmpy raises bare Exception
-            raise FmuCallError(self.name, function, self._detail(str(exc))) from None
+            raise FmuCallError(self._who(), function, self._detail(str(exc))) from None
 
     # -- life cycle --------------------------------------------------------------------
     def setup(self, t_start: float, start_values: dict, t_stop: float | None = None):
@@ -371,7 +385,10 @@ class FmuSlave(SlaveBase):
         self._fmu = None
         self._component = None
         if self._unzip is not None:
+            from .. import interrupts
+
             shutil.rmtree(self._unzip, ignore_errors=True)
+            interrupts.release(self._unzip)
             self._unzip = None
 
     def _close(self):

@@ -63,15 +63,28 @@ def ensure_fmu(spec: FmuSpec, out_dir="fmus", force: bool = False,
         the spec's too (what another tool sees). ``False``: the structure and code alone
         decide (enough when the master sets every start value itself, as in studies).
     """
+    from ..outdir import locked
+    from .verify import FmuRebuiltWarning, record_hash, verify_fmu
+
     build = _builder(backend)
     path = Path(out_dir) / spec.file_name
     key = cache_key(spec, backend=backend)
     skey = cache_key(spec, backend=backend, exact=False)
-    if not force and path.is_file():
-        have = fmu_keys(path)
-        if have.get("key") == key or (not exact and have.get("structural_key") == skey):
-            return path
-    return build(spec, path, key=key, structural_key=skey)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with locked(path, wait=True):  # concurrent runs: one builds, the others wait for it
+        if not force and path.is_file():
+            have = fmu_keys(path)
+            if have.get("key") == key or (not exact and have.get("structural_key") == skey):
+                problem = verify_fmu(path)
+                if problem is None:
+                    return path
+                import warnings
+
+                warnings.warn(f"{path}: {problem}; rebuilding it", FmuRebuiltWarning,
+                              stacklevel=2)
+        out = build(spec, path, key=key, structural_key=skey)
+        record_hash(out)
+        return out
 
 
 def ensure_fmus(scenario, out_dir="fmus", force: bool = False, backend: str = "pythonfmu",

@@ -68,12 +68,20 @@ def resolve_settings(settings: MonolithicSettings | None = None, **overrides
 
 
 def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None, atol=None,
-              method=None) -> Trajectory:
+              method=None, progress=False) -> Trajectory:
     """Integrate the coupled equations of ``scenario``; the states behind
     :func:`solve_monolithic` (same arguments)."""
+    from .. import _markers
+    from ..progress import TimeBar
+    from ..sizing import check_monolithic
+
     settings = resolve_settings(settings, rtol=rtol, atol=atol, method=method)
     rtol, atol, method = settings.rtol, settings.atol, settings.method
+    check_monolithic(scenario, method)  # refuse a run of hours up front
     wall0 = _time.perf_counter()
+    bar = TimeBar(progress, scenario.t_start, scenario.t_end, f"monolithic {method}")
+    interrupted = None
+    _markers.reached("solving")
     model = scenario.model
     system = ModalSystem(model)
     N = system.N
@@ -98,7 +106,7 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
                 z = z + system.impulse_jump(imp.contact, imp.I0)
             tm = 0.5 * (ta + tb)
             on = on_span(model.positions(tm), L) if L is not None else np.zeros(model.nc, bool)
-            f = system.rhs_factory(on)
+            f = _watched(system.rhs_factory(on), bar)
             jac = system.jacobian_factory(on) if method in ("Radau", "LSODA") else None
             # output samples of this stretch: [ta, tb), the sample just before the event at
             # tb, and tb itself on the last stretch; a sample within rounding of ta or tb
@@ -129,6 +137,14 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
         status, message = ("partial" if filled > 1 else "failed"), str(exc)
     except (FloatingPointError, ValueError, np.linalg.LinAlgError) as exc:
         status, message = ("partial" if filled > 1 else "failed"), f"{method}: {exc}"
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: the samples so far, flagged
+        interrupted = getattr(exc, "signal", "SIGINT")
+        t_done = float(t_out[filled - 1]) if filled else scenario.t_start
+        status = "partial"
+        message = (f"interrupted by {interrupted} at t = {t_done:.6g} s (samples up to "
+                   f"the last output time reached)")
+    finally:
+        bar.close()
 
     wall = _time.perf_counter() - wall0
     keep = slice(0, filled if status != "success" else t_out.size)
@@ -144,11 +160,15 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
         "n_modes": n,
         "events": [float(e) for e in scenario.events],
     }
+    if interrupted is not None:
+        info["interrupted"] = interrupted
+    if status != "success":
+        info["partial"] = True
     return Trajectory(t_out[keep], q, qd, u, ud, status, message, counters, info)
 
 
 def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rtol=None,
-                     atol=None, method=None) -> SimulationResult:
+                     atol=None, method=None, progress=False) -> SimulationResult:
     """Solve the coupled vehicle-bridge problem of ``scenario`` in one adaptive integration.
 
     Parameters
@@ -170,6 +190,9 @@ def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rt
         ``OdeSolver`` classes, dense output onto the grid) or ``"LSODA"`` (ODEPACK driven
         from Fortran through ``scipy.integrate.odeint``: the fastest for small systems).
 
+    progress : bool or None
+        Progress bar on stderr for runs longer than 2 s (None: only on a terminal).
+
     Returns
     -------
     SimulationResult
@@ -177,15 +200,21 @@ def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rt
         ``counters``: ``nfev``, ``njev``, ``nlu``, ``steps``, ``segments``; ``info``:
         method, error control (rtol, atol), wall time, number of modes, event times.
         A numerical failure gives ``status="failed"`` (or ``"partial"`` with the samples up
-        to the failing stretch) and a message; it never raises.
+        to the failing stretch) and a message; it never raises. Ctrl-C (or SIGTERM under
+        the CLI) gives ``"partial"`` with the samples reached and ``info["interrupted"]``
+        the signal's name (LSODA, which runs in Fortran, keeps the samples up to the last
+        event before the interrupt).
 
     Raises
     ------
     ValueError
         An override out of range (unknown method, tolerance out of range); the scenario
         itself was checked when it was built.
+    ConfigError
+        A run estimated to take longer than ``VBFMU_MAX_HOURS`` (:mod:`vbfmu.sizing`).
     """
-    tr = integrate(scenario, settings, rtol=rtol, atol=atol, method=method)
+    tr = integrate(scenario, settings, rtol=rtol, atol=atol, method=method,
+                   progress=progress)
     channels = make_channels(scenario, tr.t, tr.q, tr.qd, tr.u, tr.ud)
     return SimulationResult(tr.t, channels, solver="monolithic", status=tr.status,
                             message=tr.message, counters=tr.counters, info=tr.info,
@@ -247,6 +276,19 @@ def _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counter
         Z[end] = Y[-1]
         filled = int(end[-1]) + 1
     return Y[-1].copy(), filled, idx[:0]
+
+
+def _watched(f, bar):
+    """``f`` reporting its time to the progress bar (``f`` itself when no bar can show)."""
+    if not bar.enabled:
+        return f
+    update = bar.update
+
+    def fw(t, z):
+        update(t)
+        return f(t, z)
+
+    return fw
 
 
 class _Failure(Exception):
