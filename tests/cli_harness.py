@@ -116,14 +116,66 @@ def _wait_marker(path: Path, stage: str, pid: int, timeout: float) -> bool:
     return False
 
 
-def run_forked(argv, cwd: Path, env: dict | None = None, stage: str | None = None,
-               sig=signal.SIGINT, delay: float = 0.0, pause: str | None = None,
-               timeout: float = 60.0) -> Outcome:
-    """``vbfmu argv`` in a forked child; with ``stage``, send ``sig`` once the child has
-    reported reaching it (``delay`` s later). ``pause``: ``"stage:seconds"`` to hold there."""
+def preload() -> None:
+    """Import what the commands import, so each forked try starts at once."""
+    import vbfmu.analysis.comfort  # noqa: F401
+    import vbfmu.analysis.compare  # noqa: F401
+    import vbfmu.analysis.sweep  # noqa: F401
+    import vbfmu.cli
+    import vbfmu.config  # noqa: F401
+    import vbfmu.cosim  # noqa: F401
+    import vbfmu.cosim.inprocess  # noqa: F401
+    import vbfmu.fmu  # noqa: F401
+    import vbfmu.monolithic  # noqa: F401
+    import vbfmu.output  # noqa: F401
+    import vbfmu.scenario  # noqa: F401
+
+    vbfmu.cli._parser()
+    from vbfmu.config.experiment import experiment_model
+
+    experiment_model()
+
+
+class Forked:
+    """A ``vbfmu`` child process started by :func:`spawn_forked`."""
+
+    def __init__(self, pid, base, tmpdir, markers, argv, timeout):
+        self.pid, self.base, self.tmpdir, self.markers = pid, base, tmpdir, markers
+        self.argv, self.timeout = argv, timeout
+
+    def reached(self, stage: str, timeout: float | None = None) -> bool:
+        return _wait_marker(self.markers, stage, self.pid, timeout or self.timeout)
+
+    def signal(self, sig) -> None:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, sig)
+
+    def wait(self) -> Outcome:
+        end = time.monotonic() + self.timeout
+        while True:
+            done, status = os.waitpid(self.pid, os.WNOHANG)
+            if done:
+                break
+            if time.monotonic() > end:
+                os.kill(self.pid, signal.SIGKILL)
+                os.waitpid(self.pid, 0)
+                raise AssertionError(f"vbfmu {self.argv} did not end within {self.timeout} s")
+            time.sleep(0.005)
+        rc = os.waitstatus_to_exitcode(status)
+        got = self.markers.read_text().split() if self.markers.exists() else []
+        return Outcome(rc, (self.base / "stdout").read_text(),
+                       (self.base / "stderr").read_text(), sorted(os.listdir(self.tmpdir)),
+                       got)
+
+
+def spawn_forked(argv, cwd: Path, env: dict | None = None, pause: str | None = None,
+                 timeout: float = 60.0) -> Forked:
+    """Start ``vbfmu argv`` in a forked child (see the module docstring); ``pause``:
+    ``"stage:seconds"`` to hold there."""
     from vbfmu import interrupts
     from vbfmu.cli import main
 
+    preload()
     base = _tmpdir(Path(cwd) / ".t")
     tmpdir = base / "tmp"
     tmpdir.mkdir()
@@ -163,30 +215,25 @@ def run_forked(argv, cwd: Path, env: dict | None = None, stage: str | None = Non
                 sys.stdout.flush()
                 sys.stderr.flush()
             os._exit(rc)
-    reached = None
+    return Forked(pid, base, tmpdir, markers, argv, timeout)
+
+
+def run_forked(argv, cwd: Path, env: dict | None = None, stage: str | None = None,
+               sig=signal.SIGINT, delay: float = 0.0, pause: str | None = None,
+               timeout: float = 60.0) -> Outcome:
+    """``vbfmu argv`` in a forked child; with ``stage``, send ``sig`` once the child has
+    reported reaching it (``delay`` s later)."""
+    child = spawn_forked(argv, cwd, env, pause, timeout)
     if stage is not None:
-        reached = _wait_marker(markers, stage, pid, timeout)
-        if reached:
+        ok = child.reached(stage)
+        if ok:
             if delay:
                 time.sleep(delay)
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, sig)
-    end = time.monotonic() + timeout
-    while True:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        if time.monotonic() > end:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            raise AssertionError(f"vbfmu {argv} did not end within {timeout} s")
-        time.sleep(0.005)
-    rc = os.waitstatus_to_exitcode(status)
-    got = markers.read_text().split() if markers.exists() else []
+            child.signal(sig)
+    o = child.wait()
     if stage is not None:
-        assert reached, f"stage {stage!r} not reached (markers {got}, rc {rc}): " \
-                        f"{errf.read_text()}"
-    return Outcome(rc, outf.read_text(), errf.read_text(), sorted(os.listdir(tmpdir)), got)
+        assert ok, f"stage {stage!r} not reached (markers {o.markers}, rc {o.rc}): {o.err}"
+    return o
 
 
 def run_exec(argv, cwd: Path, env: dict | None = None, sig_after: float | None = None,

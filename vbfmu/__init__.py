@@ -25,6 +25,22 @@ from __future__ import annotations
 
 __version__ = "0.2.0"
 
+
+def _console_script() -> bool:
+    import os
+    import sys
+
+    return bool(sys.argv) and os.path.basename(sys.argv[0]) in ("vbfmu", "vbfmu.exe")
+
+
+if _console_script():
+    # Ctrl-C and SIGTERM are orderly from the first line of vbfmu the console script runs
+    # (before the imports of vbfmu.cli, not only from main()); see vbfmu.interrupts
+    from . import _markers, interrupts
+
+    interrupts.defer_until_main()
+    _markers.reached("import")
+
 __all__ = ["VEHICLES", "Experiment", "SimulationResult", "__version__", "build_fmus",
            "build_vehicle", "compare", "load_experiment", "register_vehicle", "simulate"]
 

@@ -14,6 +14,10 @@ import os
 import time
 
 
+def enabled() -> bool:
+    return bool(os.environ.get("VBFMU_TEST_MARKERS"))
+
+
 def reached(stage: str) -> None:
     path = os.environ.get("VBFMU_TEST_MARKERS")
     if not path:

@@ -86,6 +86,8 @@ def main(argv=None) -> int:
     """Entry point of the ``vbfmu`` console script."""
     old = interrupts.install()  # first: Ctrl-C and SIGTERM are orderly from here on
     try:
+        interrupts.end_boot()
+        interrupts.check()  # a signal during the console script's imports
         return _main(argv)
     except KeyboardInterrupt as exc:
         interrupts.ignore()  # a second Ctrl-C must not turn the report into a traceback

@@ -72,6 +72,26 @@ def install() -> dict:
     return old
 
 
+_boot = False
+
+
+def defer_until_main() -> None:
+    """The console script's first line: handlers installed, and a signal only recorded
+    until :func:`end_boot` (called by ``main``, which then acts on it)."""
+    global _depth, _boot
+    install()
+    if not _boot:
+        _boot = True
+        _depth += 1
+
+
+def end_boot() -> None:
+    global _depth, _boot
+    if _boot:
+        _boot = False
+        _depth -= 1
+
+
 def restore(old: dict) -> None:
     """Put back the handlers :func:`install` replaced."""
     for sig, prev in old.items():

@@ -134,7 +134,10 @@ def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str 
         if wrap is not None:
             vehicle = wrap("vehicle", vehicle)
             ground = wrap("ground", ground)
-        master = Master(scenario, vehicle, ground, vstart, gstart, settings, progress)
+        from .. import _markers
+
+        master = Master(scenario, vehicle, ground, vstart, gstart, settings, progress,
+                        observers=[_StageMarker()] if _markers.enabled() else [])
         result = master.run()
         if interrupts.requested():
             result.info["interrupted"] = interrupts.requested()
@@ -146,3 +149,24 @@ def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str 
     result.info["backend"] = backend if fmus is None else "given FMU files"
     result.info["fmus"] = {"vehicle": path_of(vehicle), "ground": path_of(ground)}
     return result
+
+
+class _StageMarker:
+    """Test hook (:mod:`vbfmu._markers`): reports ``stepping`` after the first steps."""
+
+    def start(self, master) -> None:
+        pass
+
+    def points(self, master) -> set[int]:
+        return {min(5, len(master.tc) - 1)}
+
+    def at(self, master, i: int) -> None:
+        from .. import _markers
+
+        _markers.reached("stepping")
+
+    def after_event(self, master, i: int) -> None:
+        pass
+
+    def close(self) -> None:
+        pass

@@ -81,7 +81,6 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
     wall0 = _time.perf_counter()
     bar = TimeBar(progress, scenario.t_start, scenario.t_end, f"monolithic {method}")
     interrupted = None
-    _markers.reached("solving")
     model = scenario.model
     system = ModalSystem(model)
     N = system.N
@@ -100,6 +99,7 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
     L = scenario.bridge.params.L if scenario.bridge is not None else None
 
     try:
+        _markers.reached("solving")
         for iseg, (ta, tb) in enumerate(segs):
             last = iseg == len(segs) - 1
             if imp is not None and np.isclose(ta, imp.t, rtol=0, atol=1e-12 * max(1, ta)):
@@ -139,10 +139,12 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
         status, message = ("partial" if filled > 1 else "failed"), f"{method}: {exc}"
     except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: the samples so far, flagged
         interrupted = getattr(exc, "signal", "SIGINT")
+        # the rows are filled in order; the stretch being integrated may have filled more
+        unfilled = np.flatnonzero(np.isnan(Z[:, 0])) if Z.shape[1] else np.array([filled])
+        filled = int(unfilled[0]) if unfilled.size else t_out.size
         t_done = float(t_out[filled - 1]) if filled else scenario.t_start
         status = "partial"
-        message = (f"interrupted by {interrupted} at t = {t_done:.6g} s (samples up to "
-                   f"the last output time reached)")
+        message = f"interrupted by {interrupted} at t = {t_done:.6g} s"
     finally:
         bar.close()
 
