@@ -31,3 +31,17 @@ def seed_fmus(fmu_dir):
 
     sc = seed_scenario()
     return sc, ensure_fmus(sc, fmu_dir, step=SEED_STEP)
+
+
+@pytest.fixture(scope="session")
+def cli_fmu_work(tmp_path_factory):
+    """A folder whose fmus/ holds the built FMUs of a short seed experiment ``fmu.yaml``
+    there: ``(folder, experiment path)``; a run in that folder loads real FMU files and
+    builds nothing."""
+    from cli_harness import experiment, run_inproc
+
+    d = tmp_path_factory.mktemp("fmu_work")
+    p = experiment(d, t_end=0.05, backend=None, name="fmu.yaml")
+    o = run_inproc(["build", p, "--out", d / "fmus"], d)
+    assert o.rc == 0, o.err
+    return d, p

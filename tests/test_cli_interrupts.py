@@ -41,19 +41,9 @@ def w(tmp_path):
     return d
 
 
-@pytest.fixture(scope="module")
-def fmu_work(tmp_path_factory):
-    """A folder whose fmus/ holds the built FMUs of :func:`_fmu_experiment` (so a run
-    there loads real FMU files and builds nothing)."""
-    d = tmp_path_factory.mktemp("fmu_work")
-    p = _fmu_experiment(d)
-    o = run_inproc(["build", p, "--out", d / "fmus"], d)
-    assert o.rc == 0, o.err
-    return d, p
-
-
-def _fmu_experiment(d):
-    return experiment(d, t_end=0.05, backend=None, name="fmu.yaml")
+@pytest.fixture
+def fmu_work(cli_fmu_work):
+    return cli_fmu_work
 
 
 def _try(argv, cwd, stage, sig, pause=0.1, **kw):

@@ -404,3 +404,27 @@ def test_summary_of_a_partial_result_says_so(w, monkeypatch):
     d = w / "results" / "seed_bridge"
     assert summary(d)["partial"] is True
     assert json.loads((d / ".vbfmu-result").read_text())["status"] == "partial"
+
+
+# -- the Python API gets the same checks (it raises instead of exiting) ---------------------
+def test_api_raises_the_same_checks(w):
+    import vbfmu
+    from vbfmu.errors import ConfigError
+
+    p = experiment(w)
+    q = experiment(w, t_end=None, name="q.yaml")
+    f = w / "f"
+    f.write_text("x\n")
+    for call, key in ((lambda: vbfmu.build_fmus(p, f), "out_dir"),
+                      (lambda: vbfmu.simulate(q, vehicle__speed=1e-6), "time.output_dt"),
+                      (lambda: vbfmu.simulate(p, vehicle__m=True), "vehicle.m"),
+                      (lambda: vbfmu.simulate(p, name="../x"), "name"),
+                      (lambda: vbfmu.simulate(p, "monolithic", bridge__EI=1e20,
+                                              time__t_end=200.0), "monolithic.method")):
+        try:
+            call()
+        except ConfigError as exc:
+            assert exc.key == key and "\n" not in str(exc), str(exc)
+        else:
+            raise AssertionError(f"no ConfigError for {key}")
+    assert f.read_text() == "x\n"

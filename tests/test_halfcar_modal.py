@@ -36,8 +36,25 @@ def test_seed_is_not_proportionally_damped():
 def test_rayleigh_damping_is_proportional():
     prop, res = proportional_damping(M, 0.3 * M + 2e-3 * K, K)
     assert prop and res < 1e3 * np.finfo(float).eps
-    assert PROPORTIONAL_RTOL == 1e-9
     assert proportional_damping(M, np.zeros_like(M), K) == (True, 0.0)
+
+
+def test_proportionality_threshold_is_the_relative_residual():
+    """A Rayleigh damping matrix perturbed so that the relative residual is just below
+    and just above the threshold is classified accordingly (the residual is linear in a
+    small perturbation of C)."""
+    C0 = 0.3 * M + 2e-3 * K
+    E = np.zeros_like(C0)
+    E[0, 1] = E[1, 0] = 1.0
+    _, r1 = proportional_damping(M, C0 + 1e-3 * E, K)
+    for factor, expect in ((0.5, True), (2.0, False)):
+        eps = 1e-3 * factor * PROPORTIONAL_RTOL / r1
+        prop, res = proportional_damping(M, C0 + eps * E, K)
+        assert res == pytest.approx(factor * PROPORTIONAL_RTOL, rel=1e-3)
+        assert prop is expect
+        # the threshold is a parameter: the same matrix flips with it
+        assert proportional_damping(M, C0 + eps * E, K, rtol=res * (1 - 1e-6))[0] is False
+        assert proportional_damping(M, C0 + eps * E, K, rtol=res * (1 + 1e-6))[0] is True
 
 
 def test_single_dof_closed_form():

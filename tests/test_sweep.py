@@ -100,10 +100,27 @@ def test_daf_under_the_load_matches_fryba_series(fryba_sweep, i):
     assert res.rows[i]["DAF_w_contact"] == pytest.approx(exact, rel=5e-3)
 
 
-def test_moving_force_contact_force_ratio_is_one(fryba_sweep):
-    _, res = fryba_sweep
-    assert np.all(res.column("DAF_F_p1") == 1.0)
-    assert np.all(res.column("Fmin_ratio_p1") == 1.0)
+def test_contact_force_ratios_are_the_extremes_of_the_force_over_its_load(monkeypatch):
+    """DAF_F and Fmin_ratio from a contact force known in closed form: the solver is
+    replaced by F(t) = P (1 + 0.3 sin(2 pi t / T)), whose extremes 1.3 P and 0.7 P fall
+    between samples (the maximum is refined by the parabola, the minimum is a sample)."""
+    import vbfmu.monolithic as mono
+    from vbfmu.results import SimulationResult
+
+    def known_force(sc, **kw):
+        t = sc.t_out
+        T = (sc.t_end - sc.t_start) / 2.3
+        F = P * (1.0 + 0.3 * np.sin(2 * np.pi * (t - sc.t_start) / T))
+        chans = {f"contact.{c.name}.F": F for c in sc.vehicle.contacts}
+        return SimulationResult(t, chans, "monolithic", scenario=sc)
+
+    monkeypatch.setattr(mono, "solve_monolithic", known_force)
+    res = sweep_experiment(_exp(FORCE, [0.5], gravity=False, responses=["contact_force"]))
+    row = res.rows[0]
+    assert row["F_p1_static_N"] == P
+    assert row["DAF_F_p1"] == pytest.approx(1.3, abs=1e-5)
+    assert row["Fmin_ratio_p1"] == pytest.approx(0.7, abs=2e-3)
+    assert row["Fmin_ratio_p1"] >= 0.7
 
 
 def test_soft_suspension_loads_like_a_moving_force():

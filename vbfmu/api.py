@@ -111,7 +111,8 @@ def simulate(experiment: str | os.PathLike | Mapping | Experiment, solver: Solve
     Raises
     ------
     ConfigError
-        Bad experiment or overrides (before any work).
+        Bad experiment or overrides, or a run too large for memory or estimated longer
+        than ``VBFMU_MAX_HOURS`` (before any work; :mod:`vbfmu.sizing`).
     UnstableStepError
         The co-simulation step is too large to be stable.
     FmuCallError
@@ -125,7 +126,7 @@ def simulate(experiment: str | os.PathLike | Mapping | Experiment, solver: Solve
     if solver == "monolithic":
         from .monolithic import solve_monolithic
 
-        res = solve_monolithic(sc, exp.monolithic)
+        res = solve_monolithic(sc, exp.monolithic, progress=progress)
     elif solver == "cosim":
         from .cosim import run_cosim
 
@@ -162,13 +163,23 @@ def build_fmus(experiment: str | os.PathLike | Mapping | Experiment,
     dict
         ``{"vehicle": Path, "bridge": Path}`` (``"road"`` instead of ``"bridge"`` on a
         rigid road). The FMUs carry the experiment's start values and its
-        DefaultExperiment (communication step ``master.step``).
+        DefaultExperiment (communication step ``master.step``). A cached FMU is verified
+        (content hash) and rebuilt if damaged (with a
+        :class:`~vbfmu.fmu.verify.FmuRebuiltWarning`).
+
+    Raises
+    ------
+    ConfigError
+        Bad experiment, or ``out_dir`` a file or not writable (before any work).
     """
     from .fmu import ensure_fmus
+    from .outdir import check_writable_dir
     from .scenario import build_scenario
 
     exp = load_experiment(experiment, **overrides)
-    return ensure_fmus(build_scenario(exp), out_dir, force=force,
+    sc = build_scenario(exp)
+    check_writable_dir(out_dir, "out_dir")  # a file, or a folder we cannot write: refused
+    return ensure_fmus(sc, out_dir, force=force,
                        backend=backend or exp.fmu.backend, step=exp.master.step)
 
 

@@ -94,6 +94,8 @@ def validate_experiment(data, source: str = "<experiment>") -> Experiment:
     exp = exp.model_copy(update={"source": source})
     if exp.name is None:
         stem = Path(source).stem
+        if source.startswith("<") and source.endswith(">"):  # a mapping, not a file
+            stem = source.strip("<>") or "experiment"
         why = folder_name_problem(stem)
         if why is not None:
             raise ConfigError(f"the file name {stem!r} cannot name the result folder "

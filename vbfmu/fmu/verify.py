@@ -13,6 +13,7 @@ from __future__ import annotations
 import hashlib
 import os
 import zipfile
+import zlib
 from pathlib import Path
 
 
@@ -51,7 +52,7 @@ def zip_problem(fmu) -> str | None:
                 return f"damaged: its member {bad} fails the zip CRC check"
             if "modelDescription.xml" not in z.namelist():
                 return "damaged: it has no modelDescription.xml"
-    except (OSError, zipfile.BadZipFile, EOFError, ValueError) as exc:
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError, zlib.error) as exc:
         return f"damaged: not a readable zip archive ({' '.join(str(exc).split())})"
     return None
 
