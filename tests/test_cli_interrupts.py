@@ -220,3 +220,27 @@ def test_concurrent_builds_into_one_folder_wait_for_each_other(w):
     th.join()
     assert order == ["first", "second"]
     assert os.listdir(w / "fmus") == []
+
+
+@pytest.mark.fmu
+def test_two_builds_into_one_fmu_folder_both_succeed(cli_fmu_work, tmp_path):
+    """Real processes: two ``vbfmu build --force`` into one folder at once; the second
+    waits for the first's lock, both end well and the FMUs pass their check."""
+    import shutil
+
+    from vbfmu.fmu.verify import verify_fmu
+
+    src, p = cli_fmu_work
+    d = tmp_path / "b"
+    d.mkdir()
+    q = d / p.name
+    shutil.copy(p, q)
+    a = spawn_forked(["build", q, "--out", d / "fmus", "--force"], d)
+    b = spawn_forked(["build", q, "--out", d / "fmus", "--force"], d)
+    oa, ob = a.wait(), b.wait()
+    assert oa.rc == ob.rc == 0 and oa.err == ob.err == "", (oa.err, ob.err)
+    assert oa.tmp_left == ob.tmp_left == []
+    fmus = sorted((d / "fmus").glob("*.fmu"))
+    assert len(fmus) == 2 and all(verify_fmu(f) is None for f in fmus)
+    assert sorted(x.name for x in (d / "fmus").iterdir() if x.name.startswith(".")) == \
+        sorted(f".{f.name}.sha256" for f in fmus)  # no lock or temporary file left

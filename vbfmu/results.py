@@ -53,7 +53,7 @@ class SimulationResult:
     message: str = ""
     counters: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
-    event: np.ndarray = None
+    event: np.ndarray | None = None  # filled in by __post_init__ (zeros)
     #: the :class:`~vbfmu.scenario.Scenario` the result was computed for (when known)
     scenario: object = field(default=None, repr=False, compare=False)
 
@@ -152,7 +152,8 @@ class SimulationResult:
         just before an event, +1 just after one), then the channels; a result that did not
         succeed starts with a ``# status: ...`` line. The ``results.csv`` of a run."""
         header = ",".join(["time", "event", *self.channels])
-        data = np.column_stack([self.time, self.event, *self.channels.values()])
+        event = np.zeros(self.time.shape, int) if self.event is None else self.event
+        data = np.column_stack([self.time, event, *self.channels.values()])
         fmt = ["%.12e", "%d"] + ["%.12e"] * len(self.channels)
         path = Path(path)
         with atomic_write(path) as fh:

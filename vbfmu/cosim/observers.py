@@ -173,7 +173,8 @@ class StabilityMonitor(Observer):
 
 
 class ProgressBar(Observer):
-    """Simulated time on a tqdm bar on stderr (``enabled`` None: only on a terminal)."""
+    """Simulated time on a tqdm bar on stderr (``enabled`` None: only on a terminal),
+    shown once the run has taken 2 s (:data:`vbfmu.progress.DELAY_S`)."""
 
     def __init__(self, enabled, t_start: float, t_end: float, window: int = 32):
         if enabled is None:
@@ -188,8 +189,10 @@ class ProgressBar(Observer):
         from tqdm import tqdm
 
         self.shown = self.t_start
+        from ..progress import DELAY_S
+
         self.bar = tqdm(total=round(self.t_end - self.t_start, 6), unit="s", desc="cosim",
-                        file=sys.stderr, mininterval=0.25, leave=False,
+                        file=sys.stderr, mininterval=0.25, leave=False, delay=DELAY_S,
                         bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s "
                                    "[{elapsed}<{remaining}]")
 
