@@ -54,7 +54,7 @@ def test_a_damaged_fmu_without_a_recorded_hash_fails_the_zip_check(work):
     (d / "fmus" / ".vehicle_rigid_2dof.fmu.sha256").unlink()
     _flip_inside_a_member(fmu)
     o = run_inproc(["build", p, "--out", d / "fmus"], d)
-    assert o.rc == 0
+    assert o.rc == 0 and o.tmp_left == []
     one_line(o.err, "warning", "vehicle_rigid_2dof.fmu", "damaged")
     assert "vehicle: " in o.out and "(built)" in o.out and "(up to date)" in o.out
 

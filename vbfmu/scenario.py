@@ -190,13 +190,12 @@ def check_sections(exp):
     try:
         vehicle = vc.build()
     except ValueError as exc:
-        raise ConfigError(str(exc), src, "vehicle") from None
+        raise ConfigError(str(exc) + _matrix_hint(vc, str(exc)), src, "vehicle") from None
     names = set(vehicle.dofs) | {d + "_dot" for d in vehicle.dofs}
     for key in vc.initial:
         if key not in names:
             allowed = ", ".join(sorted(names)) or "none (this vehicle has no DOFs)"
             raise ConfigError(f"unknown DOF; allowed: {allowed}", src, f"vehicle.initial.{key}")
-    _check_conditioning(vehicle, vc, src)
     offs = vehicle.offsets
     omin = float(offs.min())
     span = float(offs.max() - omin)
@@ -226,35 +225,26 @@ def check_sections(exp):
     return vehicle, bridge
 
 
-#: largest condition number of the vehicle's mass and stiffness matrices a run accepts
-MAX_CONDITION = 1e12
 #: largest initial mechanical energy [J] (headroom below float overflow for the run)
 MAX_ENERGY = 1e200
 
 
-def _check_conditioning(vehicle, vc, src) -> None:
-    """The vehicle's M and K (tires included) must be invertible to working precision: a
-    mass or stiffness 1e-300 times the others passes the schema (> 0) but makes every
-    solver fail."""
-    if not vehicle.nv:
-        return
-    M, _, K = vehicle.rigid_ground_matrices()
-    params = vc.vehicle_type().params
-    for mat, what, unit in ((M, "mass", "kg"), (K, "stiffness (tires included)", "N/m")):
-        with np.errstate(all="ignore"):
-            cond = float(np.linalg.cond(mat))
-        if not (cond < MAX_CONDITION):
-            vals = {p.name: abs(float(getattr(vc, p.name))) for p in params
-                    if p.unit.startswith(unit) and getattr(vc, p.name, 0)}
-            worst = None
-            if vals:
-                logs = {k: np.log10(v) for k, v in vals.items()}
-                mean = sum(logs.values()) / len(logs)
-                worst = max(logs, key=lambda k: abs(logs[k] - mean))
-            raise ConfigError(
-                f"the {what} matrix is singular to working precision (condition number "
-                f"{cond:.3g} > {MAX_CONDITION:g}): {', '.join(sorted(vals)) or 'its entries'}"
-                " are too far apart in size", src, f"vehicle.{worst}" if worst else "vehicle")
+def _matrix_hint(vc, message: str) -> str:
+    """The parameters of the failing matrix with their values, when they span more than
+    eight orders of magnitude (``I: 1e-30`` beside ``m: 2500`` makes M singular to
+    working precision): `` (masses m = 2500, I = 1e-30)``; else ''."""
+    unit, what = (("kg", "masses") if "M must" in message else
+                  ("N/m", "stiffnesses") if "K plus" in message else (None, ""))
+    try:
+        params = vc.vehicle_type().params
+        values = vc.param_values()
+    except (KeyError, ValueError):
+        return ""
+    group = {p.name: values[p.name] for p in params
+             if unit and p.unit.startswith(unit) and values.get(p.name, 0) > 0}
+    if len(group) < 2 or max(group.values()) < 1e8 * min(group.values()):
+        return ""
+    return f" ({what} {', '.join(f'{k} = {v:g}' for k, v in group.items())})"
 
 
 def _check_initial_energy(vehicle, u0, ud0, initial, src) -> None:
