@@ -15,3 +15,11 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
         out = fn()
         best = min(best, time.perf_counter() - t)
     return best, out
+
+
+def machine_load() -> str:
+    """The 1-minute load average and the core count, printed beside every benchmark's
+    figures (this machine is shared: figures are ratios measured in one run)."""
+    import os
+
+    return f"load {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"

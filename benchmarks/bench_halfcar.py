@@ -11,7 +11,7 @@ import argparse
 import platform
 
 import numpy as np
-from _timing import best_of
+from _timing import best_of, machine_load
 
 from vbfmu.analysis.frf import road_forcing, sine_road_response
 from vbfmu.analysis.modal import modal_analysis
@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     err_d = float(np.abs(r_direct.X - X_loop).max() / scale)
 
     print(f"half car seed Task 1, {args.n} frequencies, {platform.processor() or 'cpu'}, "
-          f"numpy {np.__version__}")
+          f"numpy {np.__version__}, {machine_load()}")
     print(f"| {'what':<44} | {'time [s]':>10} | {'vs loop':>8} | {'max rel. diff':>13} |")
     print(f"|{'-' * 46}|{'-' * 12}|{'-' * 10}|{'-' * 15}|")
     rows = [

@@ -22,12 +22,11 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from _timing import best_of
+from _timing import best_of, machine_load
 from scipy.integrate import solve_ivp
 
 from vbfmu.config.loader import validate_experiment
 from vbfmu.monolithic import solve_monolithic
-from vbfmu.physics.coupled import CoupledModel
 from vbfmu.scenario import build_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,7 +35,7 @@ CHANNELS = ("vehicle.y1", "vehicle.y2", "vehicle.y1_dot", "vehicle.y2_dot", "bri
 
 def baseline(sc, rtol, atol):
     """Plain reference: dense rebuild of (M_a, C_a, K_a, Q_a) and a linear solve per call."""
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     N = model.n + model.nv
 
     def f(t, z):
@@ -81,7 +80,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     rtol, atol = args.rtol, args.atol
     print(f"# {platform.processor() or platform.machine()}, python {platform.python_version()}"
-          f", numpy {np.__version__}; rtol {rtol:g}, atol {atol:g}")
+          f", numpy {np.__version__}; rtol {rtol:g}, atol {atol:g}; {machine_load()}")
 
     sc = seed_scenario()
     t_base, nfev_base, ref = baseline(sc, rtol, atol)
@@ -106,7 +105,7 @@ def main(argv=None) -> int:
     print("|---:|---:|---:|---:|---:|---:|---:|---:|")
     for n in (int(s) for s in args.ns.split(",")):
         scn = seed_scenario(t_end=args.scan_t_end, n_modes=n, basis="eigen")
-        wmax = float(np.sqrt(CoupledModel.from_scenario(scn).bridge.K[-1, -1]
+        wmax = float(np.sqrt(scn.bridge.K[-1, -1]
                              / scn.bridge.M[-1, -1]))
         t, r = best_of(lambda s=scn: solve_monolithic(s, rtol=rtol, atol=atol), 1)
         c = r.counters

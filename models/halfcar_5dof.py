@@ -18,7 +18,7 @@
           |                                        |
     ----- y2 ------------------------------------ y1 -----> road, vehicle moves to +x
 
-DOFs, in this order (the seed's, shared/seed/NOTES.md): ``x1`` front wheel, ``x2`` rear
+DOFs, in this order (the seed's, docs/seed-notes.md): ``x1`` front wheel, ``x2`` rear
 wheel, ``xb`` body heave at the body centre, ``theta_b`` body pitch (positive nose up),
 ``xe`` engine. Vertical displacements [m] (pitch [rad]) from static equilibrium, upward
 positive. The front wheel sits ``l2`` ahead of the body centre, the rear wheel ``l1``
@@ -28,7 +28,7 @@ behind it and the engine mount ``d`` ahead of it; linearized geometry (small the
 
 Each element of coefficient s between ``a . x`` and ``b . x`` adds ``s (a - b)(a - b)^T``;
 the same pattern gives the stiffness (k1, k2) and the damping (c1, c2) matrices. The
-seed prints C and K with their labels swapped (NOTES.md). The tires (k, c) are the
+seed prints C and K with their labels swapped (docs/seed-notes.md). The tires (k, c) are the
 contacts: 1 = ``front`` (offset +l2, on x1), 2 = ``rear`` (offset -l1, on x2); the
 reference point is the body centre. :mod:`vbfmu.halfcar.derivation` derives the same
 matrices from the energies by Lagrange's equations (tested equal, symbolically).

@@ -24,7 +24,7 @@ def road_input_matrices(p):
     S = v.contact_selector()
     return S.T * v.k_tire, S.T * v.c_tire
 
-# The seed's printed numeric matrices (section 1.3), labels fixed as NOTES.md says: the
+# The seed's printed numeric matrices (section 1.3), labels fixed as docs/seed-notes.md says: the
 # first block printed as "C" is the damping matrix [N s/m], "K" is in kN/m.
 SEED_C = np.array([
     [4210, 0, -2730, -3549, 0],

@@ -18,7 +18,7 @@ from vbfmu.vehicles import build_vehicle
 M, C, K = build_vehicle("halfcar_5dof", **SEED).rigid_ground_matrices()
 
 # The seed's undamped mode shapes (section 1.4), v1[0] printed 0.777 read as 0.767
-# (NOTES.md). Sign and order are arbitrary.
+# (docs/seed-notes.md). Sign and order are arbitrary.
 SEED_MODES = np.array([
     [0.767, 0.640, -0.033, -0.002, 0.004],
     [-0.640, 0.766, -0.002, 0.032, -0.005],

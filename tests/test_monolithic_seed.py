@@ -48,7 +48,7 @@ def test_seed_impulse_jump_and_upward_deflection(seed):
                                    atol=1e-6 * np.abs(r0[ch]).max())
     # the jump the result shows at t_imp (samples just before and after it) is the rigid
     # bar's: heave I0/m plus pitch (a/2) I0 / I about the centre, tens of m/s on y2 with
-    # I = 320 kg m^2 (NOTES.md)
+    # I = 320 kg m^2 (docs/seed-notes.md)
     m, I, a, I0 = 2500.0, 320.0, 4.5, 1200.0
     i = int(np.flatnonzero(r.event == -1)[0])
     assert r.time[i] == r.time[i + 1] == sc.impulse.t

@@ -208,3 +208,14 @@ def test_build_vehicle_names_bad_values():
         build_vehicle("sprung_mass", m=1.0, k=1.0, q=2.0)
     with pytest.raises(ValueError, match="unknown vehicle type 'bus'"):
         build_vehicle("bus")
+
+
+def test_the_vehicle_docs_are_generated_from_the_registry():
+    """docs/models.md holds what `vbfmu describe --markdown` prints (regenerate it with
+    `vbfmu describe --update docs/models.md` after changing a vehicle type)."""
+    from pathlib import Path
+
+    from vbfmu.describe import vehicles_markdown
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "models.md").read_text()
+    assert vehicles_markdown() in text

@@ -13,7 +13,7 @@ Seed basis (clamped-clamped, Task 2)::
     phi_k(x) = 1 - cos(2 k pi x / L),   k = 1..n
 
 It is symmetric about mid-span for every k, so it can never represent an antisymmetric
-mode (see shared/seed/NOTES.md); it stays as the seed's option.
+mode (see docs/seed-notes.md); it stays as the seed's option.
 """
 
 from __future__ import annotations
