@@ -278,40 +278,57 @@ def _speed_experiment(exp, v: float):
 # ---------------------------------------------------------------------------------------
 
 
-def run_speed(exp, v: float) -> dict:
-    """Run the crossing at speed ``v`` [m/s] and return its row of the sweep table.
+@dataclass
+class SpeedRun:
+    """One speed of a sweep, ready to solve: :func:`prepare_speed` gives it,
+    :func:`speed_row` turns a solver result of ``scenario`` into the row.
 
-    Parameters
+    Attributes
     ----------
-    exp : vbfmu.config.Experiment
-        With a ``sweep`` section (its window, sampling and solver settings are used).
-    v : float
-        Vehicle speed [m/s].
-
-    Returns
-    -------
-    dict
-        ``speed_m_s``, ``alpha``, the static maxima, dynamic peaks and DAFs of the
-        selected responses, ``acc_peak_<dof>``, ``status``, ``message``, ``n_samples``,
-        ``nfev``, ``wall_time_s``. A failed run keeps its static values; its dynamic
-        values are NaN (a ``partial`` run reports the peaks of the samples it has).
+    experiment : vbfmu.config.Experiment
+        The experiment at this speed (its window as ``time.t_end``, its output step).
+    scenario : vbfmu.scenario.Scenario
+        What the solver runs.
+    loads : ndarray
+        Static loads ``P_j`` [N] of the contacts.
+    static : StaticReference
+    row : dict
+        ``speed_m_s``, ``alpha`` (filled in by :func:`speed_row`).
     """
-    from ..monolithic import solve_monolithic
-    from ..physics.contact import contact_rows
+
+    experiment: object
+    scenario: object
+    loads: np.ndarray
+    static: StaticReference
+    row: dict
+
+
+def prepare_speed(exp, v: float) -> SpeedRun:
+    """The crossing at speed ``v`` [m/s] of ``exp`` (with a ``sweep`` section: its window
+    and sampling are used) and its static reference, before any time integration."""
     from ..scenario import build_scenario
 
-    sw = exp.sweep
-    wall0 = _time.perf_counter()
     ev = _speed_experiment(exp, float(v))
     sc = build_scenario(ev)
     veh, br = sc.vehicle, sc.bridge
-    L = br.params.L
     P = veh.static_loads(sc.gravity)
     f1 = float(exact_frequencies(exp.bridge, 1)[0])
-    row: dict = {"speed_m_s": float(v), "alpha": float(v) / (2.0 * f1 * L)}
+    row: dict = {"speed_m_s": float(v), "alpha": float(v) / (2.0 * f1 * br.params.L)}
     st = static_reference(br, veh.offsets, P, sc.x_ref0 + v * sc.t_start,
                           sc.x_ref0 + v * sc.t_end)
-    res = solve_monolithic(sc, rtol=sw.rtol, atol=sw.atol, method=sw.method)
+    return SpeedRun(ev, sc, P, st, row)
+
+
+def speed_row(run: SpeedRun, res) -> dict:
+    """The sweep row of ``run`` solved as ``res`` (a :class:`~vbfmu.results.SimulationResult`
+    of ``run.scenario``, from either solver): see :func:`run_speed` (without the wall
+    time)."""
+    from ..physics.contact import contact_rows
+
+    sw = run.experiment.sweep
+    sc, st, P = run.scenario, run.static, run.loads
+    veh, br = sc.vehicle, sc.bridge
+    row = dict(run.row)
     ok = res.time.size > 0 and res.status != "failed"
     nan = float("nan")
     t = res.time
@@ -346,9 +363,38 @@ def run_speed(exp, v: float) -> dict:
         for i, d in enumerate(veh.dofs):
             row[f"acc_peak_{d}"] = peak_abs(t, acc[:, i]) if ok else nan
     row.update(status=res.status, message=res.message, n_samples=int(t.size),
-               output_dt_s=float(ev.time.output_dt), t_end_s=float(sc.t_end),
-               nfev=int(res.counters.get("nfev", 0)),
-               wall_time_s=_time.perf_counter() - wall0)
+               output_dt_s=float(run.experiment.time.output_dt), t_end_s=float(sc.t_end),
+               nfev=int(res.counters.get("nfev", 0)))
+    return row
+
+
+def run_speed(exp, v: float) -> dict:
+    """Run the crossing at speed ``v`` [m/s] with the monolithic solver and return its row
+    of the sweep table.
+
+    Parameters
+    ----------
+    exp : vbfmu.config.Experiment
+        With a ``sweep`` section (its window, sampling and solver settings are used).
+    v : float
+        Vehicle speed [m/s].
+
+    Returns
+    -------
+    dict
+        ``speed_m_s``, ``alpha``, the static maxima, dynamic peaks and DAFs of the
+        selected responses, ``acc_peak_<dof>``, ``status``, ``message``, ``n_samples``,
+        ``nfev``, ``wall_time_s``. A failed run keeps its static values; its dynamic
+        values are NaN (a ``partial`` run reports the peaks of the samples it has).
+    """
+    from ..monolithic import solve_monolithic
+
+    sw = exp.sweep
+    wall0 = _time.perf_counter()
+    run = prepare_speed(exp, float(v))
+    res = solve_monolithic(run.scenario, rtol=sw.rtol, atol=sw.atol, method=sw.method)
+    row = speed_row(run, res)
+    row["wall_time_s"] = _time.perf_counter() - wall0
     return row
 
 
