@@ -25,6 +25,7 @@ COMMANDS = {
     "compare": "compare",
     "convergence": "convergence",
     "sweep": "sweep",
+    "study": "study",
 }
 
 

@@ -25,6 +25,7 @@ from .roads import (
     SineRoadConfig,
     StepRoadConfig,
 )
+from .study import StudyConfig
 from .vehicles import VehicleBase, vehicle_union
 
 RoadConfig = Annotated[
@@ -176,6 +177,7 @@ class Experiment(Strict):
     time: TimeConfig = TimeConfig()
     frequency_response: FrequencyResponseConfig | None = None
     sweep: SweepConfig | None = None
+    study: StudyConfig | None = None
     solver: Literal["cosim", "monolithic"] = "cosim"
     monolithic: MonolithicSettings = Field(default_factory=MonolithicSettings,
                                            description="monolithic solver settings")
