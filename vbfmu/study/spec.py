@@ -180,9 +180,10 @@ def build_spec(exp, check_runs: bool = True) -> StudySpec:
         exp = exp.model_copy(update={"study": study_from_sweep(exp)})
     st = exp.study
     data = runner.experiment_data(exp)
+    full = exp.model_dump(by_alias=True)  # unset keys as None: "not set", not "unknown"
     axes = []
     for path, ax in st.axes.items():
-        current = _lookup(data, path, src)
+        current = _lookup(full, path, src)
         axes.append((path, _coerce(ax.values(), current, path, src)))
     if st.combine == "zip":
         combos = list(zip(*[v for _, v in axes], strict=True))
