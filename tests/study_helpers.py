@@ -65,3 +65,17 @@ def _same_with_nan(x, y):
     return len(x) == len(y) and all(
         u == v or (isinstance(u, float) and isinstance(v, float) and math.isnan(u)
                    and math.isnan(v)) for u, v in zip(x, y, strict=True))
+
+
+def crashing_batch(payload):
+    """:func:`vbfmu.study.engine.run_batch`, except that a batch holding a run at
+    ``vehicle.speed == 30.0`` and ``bridge.damping_ratio == 0.0`` kills its worker process
+    (a hard crash: no exception, no row)."""
+    import os
+
+    from vbfmu.study.engine import run_batch
+
+    if any(a.get("vehicle.speed") == 30.0 and a.get("bridge.damping_ratio") == 0.0
+           for _, _, a in payload[-1]):
+        os._exit(3)
+    return run_batch(payload)

@@ -138,7 +138,10 @@ def _connect(scheduler, workers, retries):
 
     n = int(workers) if workers else (len(os.sched_getaffinity(0))
                                       if hasattr(os, "sched_getaffinity") else os.cpu_count())
-    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries)}):
+    # worker-saturation 1: a worker holds only the task it runs, so a run that kills it
+    # takes no queued task of another run down with it
+    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
+                          "distributed.scheduler.worker-saturation": 1.0}):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
     client = Client(cluster)
@@ -273,6 +276,7 @@ def _run_dask(client, task, payload, batches, keep, retries) -> None:
     from distributed.scheduler import KilledWorker
 
     items_of = {}
+    verdicts: dict[str, int] = {}  # run key -> times its single-run task was lost
     futures = []
     for items in batches:
         f = client.submit(task, payload(items), pure=False, retries=retries)
@@ -290,6 +294,13 @@ def _run_dask(client, task, payload, batches, keep, retries) -> None:
                         f = client.submit(task, payload([one]), pure=False, retries=retries)
                         items_of[f.key] = [one]
                         ac.add(f)
+                    continue
+                k = items[0][1]
+                verdicts[k] = verdicts.get(k, 0) + 1
+                if verdicts[k] < 2:  # once more: it may have been lost with another run
+                    f = client.submit(task, payload(items), pure=False, retries=retries)
+                    items_of[f.key] = items
+                    ac.add(f)
                     continue
                 rows = _failed_rows(items, "the worker running it died every time it was "
                                            f"started ({type(exc).__name__}: {exc})")
