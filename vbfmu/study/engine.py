@@ -112,10 +112,25 @@ def _progress_bar(total: int, enabled):
                 dynamic_ncols=True, smoothing=0.1)
 
 
+def local_cluster(n_workers: int, retries: int = 3):
+    """A :class:`distributed.LocalCluster` of ``n_workers`` single-threaded processes as a
+    study uses it: a worker lost ``retries`` times fails its task, and a worker holds only
+    the task it runs (``worker-saturation`` 1), so a run that kills it takes no queued task
+    of another run down with it."""
+    import logging
+
+    import dask
+    from distributed import LocalCluster
+
+    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
+                          "distributed.scheduler.worker-saturation": 1.0}):
+        return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR)
+
+
 def _connect(scheduler, workers, retries):
     """``(client, cluster or None, number of worker threads)``."""
-    import dask
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
     if scheduler:
         try:
@@ -134,16 +149,9 @@ def _connect(scheduler, workers, retries):
         info = client.scheduler_info()
         n = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values())
         return client, None, max(1, n)
-    import logging
-
     n = int(workers) if workers else (len(os.sched_getaffinity(0))
                                       if hasattr(os, "sched_getaffinity") else os.cpu_count())
-    # worker-saturation 1: a worker holds only the task it runs, so a run that kills it
-    # takes no queued task of another run down with it
-    with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
-                          "distributed.scheduler.worker-saturation": 1.0}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+    cluster = local_cluster(n, retries)
     client = Client(cluster)
     return client, cluster, n
 

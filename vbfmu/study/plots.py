@@ -104,8 +104,8 @@ def plot_vs_x(spec, summary: dict, path) -> Path:
     over = f", band over {', '.join(others)}" if others and many else ""
     fig.suptitle(f"{spec.name}: {n} runs ({summary['n_failed']} failed){over}; "
                  f"{br.get('support', '')}, {br.get('basis', '')} n = {br.get('n_modes', '')}",
-                 fontsize=9)
-    fig.tight_layout()
+                 fontsize=9, y=0.998)
+    fig.tight_layout(rect=(0, 0, 1, 0.985))
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return Path(path)
