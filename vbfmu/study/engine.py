@@ -109,7 +109,7 @@ def _progress_bar(total: int, enabled):
     if enabled is None:
         enabled = sys.stderr.isatty()
     return tqdm(total=total, unit="run", file=sys.stderr, disable=not enabled,
-                dynamic_ncols=True, smoothing=0.1)
+                smoothing=0.1)
 
 
 def local_cluster(n_workers: int, retries: int = 3):
@@ -125,7 +125,7 @@ def local_cluster(n_workers: int, retries: int = 3):
     with dask.config.set({"distributed.scheduler.allowed-failures": int(retries),
                           "distributed.scheduler.worker-saturation": 1.0}):
         return LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                            dashboard_address=None, silence_logs=logging.ERROR)
+                            dashboard_address=":0", silence_logs=logging.ERROR)
 
 
 def _connect(scheduler, workers, retries):
@@ -242,9 +242,8 @@ def run_study(spec, out_dir, *, scheduler: str | None = None, workers: int | Non
                 store.add(rows, axes)
                 new_rows.extend(rows)
                 n_fail += sum(r["status"] != "success" for r in rows)
+                bar.set_postfix(failed=n_fail, refresh=False)
                 bar.update(len(rows))
-                if n_fail:
-                    bar.set_postfix(failed=n_fail, refresh=False)
 
             try:
                 if serial:
