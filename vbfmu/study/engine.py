@@ -214,7 +214,6 @@ def run_study(spec, out_dir, *, scheduler: str | None = None, workers: int | Non
     new_rows: list[dict] = []
     wall0 = time.perf_counter()
     if todo:
-        store.begin(axes)
         solver, backend = st.solver, st.backend
         client = cluster = None
         try:
@@ -223,8 +222,15 @@ def run_study(spec, out_dir, *, scheduler: str | None = None, workers: int | Non
             else:
                 client, cluster, n = _connect(scheduler, workers, st.retries)
                 info["engine"] = scheduler or "local"
-                client.register_plugin(StudyWorkerPlugin(), name=StudyWorkerPlugin.name)
+                try:
+                    client.register_plugin(StudyWorkerPlugin(), name=StudyWorkerPlugin.name)
+                except Exception as exc:  # the workers cannot import vbfmu
+                    raise ConfigError("the cluster's workers cannot set up vbfmu (is it "
+                                      "installed in their environment?): "
+                                      + " ".join(f"{type(exc).__name__}: {exc}".split()),
+                                      None, "--scheduler") from None
             info["workers"] = n
+            store.begin(axes)  # from here until the end: no table that looks complete
             size = batch_size or st.batch_size or auto_batch_size(len(todo), n)
             info["batch_size"] = size
             fdir = None if (scheduler and fmu_dir is None) else fmu_dir
