@@ -13,6 +13,7 @@ clock starts; their start-up is printed separately. Figures quoted in docs/study
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import tempfile
@@ -55,74 +56,87 @@ def _cpu_s() -> float:
     return t.user + t.system
 
 
-def _timed(spec, repeat: int = 1, client=None, **kw):
-    """Best of ``repeat`` studies: ``(wall [s], result, CPU [s] of the processes that
-    ran the runs)``."""
-    best = None
-    for _ in range(repeat):
-        with tempfile.TemporaryDirectory(prefix="bench_study_") as d:
-            c0 = sum(client.run(_cpu_s).values()) if client else _cpu_s()
-            t0 = time.perf_counter()
-            res = run_study(spec, d, progress=False, **kw)
-            t = time.perf_counter() - t0
-            cpu = (sum(client.run(_cpu_s).values()) if client else _cpu_s()) - c0
-        if best is None or t < best[0]:
-            best = (t, res, cpu)
-    return best
+def _once(spec, client=None, **kw):
+    """One study: ``(wall [s], result, CPU [s] of the processes that ran the runs, CPU
+    [s] of this process)``."""
+    with tempfile.TemporaryDirectory(prefix="bench_study_") as d:
+        c0 = sum(client.run(_cpu_s).values()) if client else 0.0
+        m0 = _cpu_s()
+        t0 = time.perf_counter()
+        res = run_study(spec, d, progress=False, **kw)
+        t = time.perf_counter() - t0
+        me = _cpu_s() - m0
+        cpu = (sum(client.run(_cpu_s).values()) - c0) if client else me
+    assert res.success and len(res.rows) == len(spec)
+    return t, res, cpu, me
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200)
-    ap.add_argument("--repeat", type=int, default=2, help="best of this many per set-up")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="rounds of (serial, 1 worker, 2 workers); the best of each is kept")
     args = ap.parse_args()
     from distributed import Client
 
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # also while closing
     spec = _spec(args.runs)
     n = len(spec)
     load0 = os.getloadavg()
     print(f"bench_study: {n} runs, {os.cpu_count()} cores, load average before "
           f"{load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f}")
-    _timed(_spec(2, offset=1.0), serial=True)  # imports of this process
-    t_serial, res, cpu = _timed(spec, args.repeat, serial=True)
-    assert res.success and len(res.rows) == n
-    run_mean = sum(r["wall_time_s"] for r in res.rows) / n
-    results = {"serial": (t_serial, 1, None)}
-    print(f"  serial         {t_serial:7.2f} s  {n / t_serial:6.2f} runs/s  CPU share "
-          f"{cpu / t_serial:4.0%}  (mean run {1e3 * run_mean:.1f} ms; this process "
-          f"{_rss_mb():.0f} MB)")
+    _once(_spec(2, offset=1.0), serial=True)  # imports of this process
+    clusters = {}
     for w in (1, 2):
         t0 = time.perf_counter()
         cluster = local_cluster(w)
         client = Client(cluster)
-        t_start = time.perf_counter() - t0
-        try:
-            # warm-up: one small study so every worker has imported the solvers
-            _timed(_spec(2 * w, offset=2.0), scheduler=cluster.scheduler_address,
-                   batch_size=1)
-            t, res, cpu = _timed(spec, args.repeat, client,
-                                 scheduler=cluster.scheduler_address)
-            assert res.success and len(res.rows) == n
-            rss = sorted(client.run(_rss_mb).values())
-        finally:
+        clusters[w] = (cluster, client, time.perf_counter() - t0)
+        # warm-up: a small study so that every worker has imported the solvers
+        _once(_spec(2 * w, offset=2.0), client, scheduler=cluster.scheduler_address,
+              batch_size=1)
+    best: dict = {}
+    try:
+        for _ in range(args.repeat):  # interleaved: the other jobs' load hits all alike
+            for setup in ("serial", 1, 2):
+                if setup == "serial":
+                    r = _once(spec, serial=True)
+                else:
+                    cluster, client, _ = clusters[setup]
+                    r = _once(spec, client, scheduler=cluster.scheduler_address)
+                if setup not in best or r[0] < best[setup][0]:
+                    best[setup] = r
+        rss = {w: sorted(c.run(_rss_mb).values()) for w, (_, c, _) in clusters.items()}
+    finally:
+        for cluster, client, _ in clusters.values():
             client.close()
             cluster.close()
+    t_s, res_s, cpu_s, _ = best["serial"]
+    run_mean = sum(r["wall_time_s"] for r in res_s.rows) / n
+    print(f"  serial          {t_s:6.2f} s  {n / t_s:6.2f} runs/s  CPU share {cpu_s / t_s:4.0%}"
+          f"  (mean run {1e3 * run_mean:.1f} ms; this process {_rss_mb():.0f} MB)")
+    for w in (1, 2):
+        t, res, cpu, me = best[w]
         in_runs = sum(r["wall_time_s"] for r in res.rows)
-        results[w] = (t, w, rss, in_runs)
-        print(f"  LocalCluster {w} {t:7.2f} s  {n / t:6.2f} runs/s  CPU share "
-              f"{cpu / (w * t):4.0%}  (start-up {t_start:.1f} s, batches of "
-              f"{res.info['batch_size']}, outside the runs "
-              f"{1e3 * (w * t - in_runs) / n:.2f} ms per run; worker memory "
-              f"{', '.join(f'{m:.0f}' for m in rss)} MB)")
-    t1, t2 = results[1][0], results[2][0]
-    overhead = (t1 - t_serial) / n
-    load1 = os.getloadavg()
-    print(f"  scaling 1 -> 2 workers: {t1 / t2:.2f}x (target >= 1.7)")
-    print(f"  Dask overhead per run: {1e3 * overhead:.2f} ms = "
-          f"{100 * overhead / (t_serial / n):.1f} % of a run (target <= 5 %); 1 worker's "
-          f"time outside the runs: {100 * (t1 - results[1][3]) / results[1][3]:.1f} %")
+        print(f"  LocalCluster {w}  {t:6.2f} s  {n / t:6.2f} runs/s  CPU share "
+              f"{cpu / (w * t):4.0%}  (start-up {clusters[w][2]:.1f} s, batches of "
+              f"{res.info['batch_size']}, outside the runs {1e3 * (w * t - in_runs) / n:.2f} "
+              f"ms per run, client CPU {1e3 * me / n:.2f} ms per run; worker memory "
+              f"{', '.join(f'{m:.0f}' for m in rss[w])} MB)")
+    t1, t2 = best[1][0], best[2][0]
+    share1 = best[1][2] / t1
+    share2 = best[2][2] / (2 * t2)
+    print(f"  scaling 1 -> 2 workers: {t1 / t2:.2f}x (target >= 1.7); per CPU share "
+          f"received: {(t1 / t2) * share1 / share2:.2f}x")
+    overhead = (t1 - t_s) / n
+    cpu_over = (best[1][2] + best[1][3] - cpu_s) / n
+    print(f"  Dask overhead per run: wall {1e3 * overhead:.2f} ms = "
+          f"{100 * overhead / (t_s / n):.1f} % of a run (target <= 5 %); CPU "
+          f"{1e3 * cpu_over:.2f} ms = {100 * cpu_over / (cpu_s / n):.1f} % "
+          f"(workers + client, 1 worker, over serial)")
     print("  (CPU share: CPU time of the processes running the runs over wall time and "
           "workers; below ~95 % other jobs took the cores)")
+    load1 = os.getloadavg()
     print(f"  load average after {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
     return 0
 
