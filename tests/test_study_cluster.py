@@ -108,6 +108,9 @@ def test_remote_cluster_with_a_worker_killed_mid_study(serial, tmp_path):
                          str(tmp_path / f"w{i}")) for i in range(2)]
         with Client(addr, timeout=30) as c:
             c.wait_for_workers(2, timeout=60)
+            # import the solvers on both workers now, so that both take part from the start
+            c.run(lambda: [__import__(m) for m in ("vbfmu.study.engine", "vbfmu.monolithic",
+                                                   "scipy.integrate")] and None)
         out = tmp_path / "out"
         study = subprocess.Popen(
             [sys.executable, "-m", "vbfmu", "study", str(exp), "--scheduler", addr,
