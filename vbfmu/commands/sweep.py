@@ -30,7 +30,7 @@ def register(subparsers) -> None:
             "DIR defaults to results/<experiment name>_sweep/ (results/<name>/ when the name "
             "already ends in 'sweep')."
         ),
-        epilog="example: vbfmu sweep experiments/speed_sweep_seed.yaml --jobs 2",
+        epilog="example: vbfmu sweep experiments/fryba_moving_force_sweep.yaml --jobs 2",
     )
     p.add_argument("experiment", help="experiment YAML file with a 'sweep' section")
     p.add_argument("--out", metavar="DIR", default=None,
