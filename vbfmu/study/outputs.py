@@ -105,8 +105,8 @@ def summary(spec, result) -> dict:
     axis_info = []
     for (path, values), ax in zip(spec.axes, st.axes.values(), strict=True):
         d = {"path": path, "kind": ax.kind, "n": len(values)}
-        d.update(ax.model_dump(exclude_none=True, exclude={"scale"} if ax.kind != "grid"
-                               else set()))
+        skip = {"grid": {"seed"}, "points": {"seed", "scale"}, "random": {"scale"}}
+        d.update(ax.model_dump(exclude_none=True, exclude=skip[ax.kind]))
         if len(values) <= 100:
             d["values"] = values
         axis_info.append(d)

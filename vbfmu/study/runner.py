@@ -6,7 +6,8 @@ rows of scalars); only this module calls into the configuration, scenario, solve
 the sweep's response code. Calls made here (rewire them when those APIs change):
 
 * ``vbfmu.config.loader.validate_experiment(data, source)``
-* ``vbfmu.cosim.overrides.with_overrides(exp, {dotted path: value})``
+* ``vbfmu.cosim.overrides.with_overrides(exp, {dotted path: value})`` and its
+  ``_drop_none(data)``; ``Experiment.model_dump(by_alias=True)``
 * ``vbfmu.config.experiment.SweepConfig`` / ``Grid`` (the run window and solver settings
   of :mod:`vbfmu.analysis.sweep` are read from ``exp.sweep``)
 * ``vbfmu.analysis.sweep``: ``_check(exp)``, ``prepare_speed(exp, v)``,
@@ -14,7 +15,9 @@ the sweep's response code. Calls made here (rewire them when those APIs change):
   ``exact_frequencies(bridge_cfg, k)``
 * ``vbfmu.monolithic.solve_monolithic(scenario, rtol=, atol=, method=)``
 * ``vbfmu.cosim.run_cosim(scenario, progress=False, fmu_dir=, fmus=)`` and
-  ``vbfmu.fmu.ensure_fmus(scenario, out_dir)`` (backend ``pythonfmu``)
+  ``vbfmu.fmu.ensure_fmus(scenario, out_dir)``, ``vehicle_fmu_name(scenario)``,
+  ``bridge_fmu_name(scenario)`` (backend ``pythonfmu``; ``scenario.exp.vehicle.type``,
+  ``scenario.vehicle.nv``)
 * ``vbfmu.analysis.comfort.comfort_summary(result, scenario)``
 """
 
