@@ -74,7 +74,7 @@ def _once(spec, client=None, **kw):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=200)
-    ap.add_argument("--repeat", type=int, default=3,
+    ap.add_argument("--repeat", type=int, default=5,
                     help="rounds of (serial, 1 worker, 2 workers); the best of each is kept")
     args = ap.parse_args()
     from distributed import Client
