@@ -39,10 +39,10 @@ def test_a_run_that_raises_is_a_failed_row_and_the_study_goes_on(tmp_path, monke
 
     real = mono.solve_monolithic
 
-    def flaky(scenario, **kw):
+    def flaky(scenario, *args, **kw):
         if scenario.speed == 30.0:
             raise FloatingPointError("overflow in the test\nsecond line")
-        return real(scenario, **kw)
+        return real(scenario, *args, **kw)
 
     monkeypatch.setattr(mono, "solve_monolithic", flaky)
     spec = _small()

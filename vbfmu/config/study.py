@@ -16,6 +16,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
+from ..monolithic.settings import MethodName
 from .common import Finite, NonNegative, Positive, Strict
 
 #: response group -> what it adds to a run's row
@@ -170,14 +171,15 @@ class StudyConfig(Strict):
         default_factory=lambda: list(RESPONSES), min_length=1,
         description="response groups kept per run (vbfmu.config.study.RESPONSES)")
     solver: Literal["monolithic", "cosim"] = "monolithic"
-    backend: str = Field("pythonfmu", min_length=1,
-                         description="FMU backend of the co-simulation")
+    backend: str | None = Field(None, min_length=1, description="FMU backend of the "
+                                "co-simulation (default: the experiment's fmu.backend)")
     window: Literal["on_span", "exit"] = "exit"
     free_vibration: NonNegative = Field(0.0, description="extra time after the window, "
                                         "in fundamental periods 1/f1 of the bridge [-]")
     points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
                                    "shortest natural period (bridge model, vehicle)")
-    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "LSODA"
+    method: MethodName = Field("LSODA", description="integration method "
+                               "(vbfmu.monolithic.settings.METHODS)")
     rtol: Positive = Field(1e-8, lt=1.0)
     atol: Positive = Field(1e-12)
     batch_size: int | None = Field(None, ge=1, le=100_000, description="runs per task "

@@ -214,7 +214,7 @@ def run_study(spec, out_dir, *, scheduler: str | None = None, workers: int | Non
     new_rows: list[dict] = []
     wall0 = time.perf_counter()
     if todo:
-        solver, backend = st.solver, st.backend
+        solver, backend = st.solver, runner.backend_of(spec.experiment)
         client = cluster = None
         try:
             if serial:

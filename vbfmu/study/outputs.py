@@ -119,7 +119,8 @@ def summary(spec, result) -> dict:
         "engine": {k: result.info.get(k) for k in ("engine", "workers", "batch_size",
                                                     "wall_time_s", "runs_per_s")},
         "study": {"axes": axis_info, "combine": st.combine, "solver": st.solver,
-                  "backend": st.backend if st.solver == "cosim" else None,
+                  "backend": (runner.backend_of(spec.experiment) if st.solver == "cosim"
+                              else None),
                   "responses": list(st.responses), "window": st.window,
                   "free_vibration_periods": st.free_vibration,
                   "points_per_period": st.points_per_period,
@@ -140,7 +141,7 @@ def write_outputs(spec, result, out_dir, plots: bool = True) -> list[Path]:
     st = spec.settings
     meta = {"experiment": spec.name, "source": spec.source, "n_runs": len(result.rows),
             "complete": True, "axes": spec.paths, "combine": st.combine,
-            "solver": st.solver, "backend": st.backend}
+            "solver": st.solver, "backend": runner.backend_of(spec.experiment)}
     paths = [ResultStore(d).finalize(result.rows, spec.paths, meta)]
     s = summary(spec, result)
     paths.append(write_json(d / "summary.json", s))

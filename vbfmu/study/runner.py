@@ -13,11 +13,12 @@ the sweep's response code. Calls made here (rewire them when those APIs change):
 * ``vbfmu.analysis.sweep``: ``_check(exp)``, ``prepare_speed(exp, v)``,
   ``speed_row(run, result)``, ``critical_speeds(bridge_cfg, k)``,
   ``exact_frequencies(bridge_cfg, k)``
-* ``vbfmu.monolithic.solve_monolithic(scenario, rtol=, atol=, method=)``
-* ``vbfmu.cosim.run_cosim(scenario, progress=False, fmu_dir=, fmus=)`` and
-  ``vbfmu.fmu.ensure_fmus(scenario, out_dir)``, ``vehicle_fmu_name(scenario)``,
-  ``bridge_fmu_name(scenario)`` (backend ``pythonfmu``; ``scenario.exp.vehicle.type``,
-  ``scenario.vehicle.nv``)
+* ``vbfmu.monolithic.solve_monolithic(scenario, MonolithicSettings(method, rtol, atol))``
+* ``vbfmu.cosim.run_cosim(scenario, exp.master, backend=, fmu_dir=, fmus=, progress=False)``
+  with ``vbfmu.fmu.ensure_fmus(scenario, out_dir, backend=, step=, exact=False)`` (FMU
+  files reused whatever their start values: the master sets them all); backends from
+  ``vbfmu.fmu.BACKENDS`` and ``vbfmu.fmu.settings.RUNTIME_BACKENDS``; the default
+  backend is the experiment's ``fmu.backend``
 * ``vbfmu.analysis.comfort.comfort_summary(result, scenario)``
 """
 
@@ -28,9 +29,6 @@ import json
 import threading
 import time
 from pathlib import Path
-
-#: FMU backends the co-simulation can use today
-BACKENDS = ("pythonfmu",)
 
 #: row keys of each response group (prefixes for per-contact and per-DOF columns)
 _GROUP_KEYS = {
@@ -89,6 +87,20 @@ def _with_sweep(exp, speed: float | None = None):
     return exp.model_copy(update={"sweep": sw})
 
 
+def backends() -> list[str]:
+    """FMU backends a co-simulation study can use (the registered builders, and the
+    models driven in process)."""
+    from ..fmu import BACKENDS
+    from ..fmu.settings import RUNTIME_BACKENDS
+
+    return sorted(BACKENDS) + list(RUNTIME_BACKENDS)
+
+
+def backend_of(exp) -> str:
+    """The study's FMU backend: ``study.backend``, else the experiment's ``fmu.backend``."""
+    return exp.study.backend or exp.fmu.backend
+
+
 def check(exp) -> None:
     """Raise ConfigError unless ``exp`` (with a ``study`` section) can be run as a study
     run: a bridge, a constant load on it, no ``time.t_end``, a known backend, and a
@@ -97,9 +109,9 @@ def check(exp) -> None:
     from ..errors import ConfigError
 
     st = exp.study
-    if st.solver == "cosim" and st.backend not in BACKENDS:
-        raise ConfigError(f"unknown FMU backend {st.backend!r}; available: "
-                          f"{list(BACKENDS)}", exp.source, "study.backend")
+    if st.solver == "cosim" and backend_of(exp) not in backends():
+        raise ConfigError(f"unknown FMU backend {backend_of(exp)!r}; available: "
+                          f"{backends()}", exp.source, "study.backend")
     ev = _with_sweep(exp)
     _check(ev)
     prepare_speed(ev, float(ev.vehicle.speed))
@@ -138,23 +150,18 @@ def _base(data: dict, source: str):
     return exp
 
 
-def _fmus(scenario, fmu_dir, backend: str) -> dict:
-    """The scenario's FMU files, built once per process and structure, then reused."""
-    from ..errors import ConfigError
-    from ..fmu import bridge_fmu_name, ensure_fmus, vehicle_fmu_name
+def _fmus(scenario, fmu_dir, backend: str, step: float) -> dict | None:
+    """The scenario's FMU files (None for a backend without files): built once per
+    process and FMU structure, then reused whatever the run's parameters and start
+    values (the master sets them all)."""
+    from ..fmu import ensure_fmus
+    from ..fmu.settings import RUNTIME_BACKENDS
 
-    if backend not in BACKENDS:
-        raise ConfigError(f"unknown FMU backend {backend!r}; available: {list(BACKENDS)}",
-                          None, "study.backend")
+    if backend in RUNTIME_BACKENDS:
+        return None
     if fmu_dir is None:
         fmu_dir = _WORKER_FMU_DIR[0] if _WORKER_FMU_DIR else Path("fmus")
-    key = (backend, str(fmu_dir), vehicle_fmu_name(scenario), bridge_fmu_name(scenario))
-    if scenario.exp.vehicle.type == "linear":  # matrices are build inputs: not in the name
-        return ensure_fmus(scenario, out_dir=fmu_dir)
-    paths = _FMU_CACHE.get(key)
-    if paths is None:
-        paths = _FMU_CACHE[key] = ensure_fmus(scenario, out_dir=fmu_dir)
-    return paths
+    return ensure_fmus(scenario, out_dir=fmu_dir, backend=backend, step=step, exact=False)
 
 
 def prebuild_fmus(exp, fmu_dir) -> None:
@@ -164,7 +171,7 @@ def prebuild_fmus(exp, fmu_dir) -> None:
 
     ev = _with_sweep(exp)
     case = prepare_speed(ev, float(ev.vehicle.speed))
-    _fmus(case.scenario, fmu_dir, exp.study.backend)
+    _fmus(case.scenario, fmu_dir, backend_of(exp), ev.master.step)
 
 
 def run_one(experiment_data: dict, source: str, assignments: dict, solver: str,
@@ -183,7 +190,7 @@ def run_one(experiment_data: dict, source: str, assignments: dict, solver: str,
     solver : str
         ``"monolithic"`` or ``"cosim"``.
     backend : str
-        FMU backend of the co-simulation (:data:`BACKENDS`).
+        FMU backend of the co-simulation (:func:`backends`).
     fmu_dir : path-like or None
         FMU build cache; None: this worker's own (or ``fmus``).
 
@@ -215,13 +222,16 @@ def _run(data, source, assignments, solver, backend, fmu_dir) -> dict:
     case = prepare_speed(ev, float(ev.vehicle.speed))
     if solver == "monolithic":
         from ..monolithic import solve_monolithic
+        from ..monolithic.settings import MonolithicSettings
 
-        res = solve_monolithic(case.scenario, rtol=st.rtol, atol=st.atol, method=st.method)
+        res = solve_monolithic(case.scenario, MonolithicSettings(method=st.method,
+                                                                 rtol=st.rtol, atol=st.atol))
     elif solver == "cosim":
         from ..cosim import run_cosim
 
-        res = run_cosim(case.scenario, progress=False, fmu_dir=fmu_dir or "fmus",
-                        fmus=_fmus(case.scenario, fmu_dir, backend))
+        fmus = _fmus(case.scenario, fmu_dir, backend, ev.master.step)
+        res = run_cosim(case.scenario, ev.master, backend=backend,
+                        fmu_dir=fmu_dir or "fmus", fmus=fmus, progress=False)
     else:
         raise ValueError(f"unknown solver {solver!r}")
     row = speed_row(case, res)
