@@ -2,7 +2,7 @@
 # amplification of the mid-span deflection, of the deflection under the wheels and of the
 # contact forces, and the car's peak accelerations, for speeds 5-60 m/s (replaces the
 # speed sweep speed_sweep_seed.yaml: the same runs, now a one-axis study).
-# Run: vbfmu study experiments/study_seed_speed.yaml        (about 19 s with 2 workers)
+# Run: vbfmu study experiments/study_seed_speed.yaml        (about 15 s with 2 workers)
 #
 # The seed ignores gravity on purpose (NOTES.md): with its weight this 400 m bridge sags by
 # about 11.7 m statically (P L^3 / (192 EI) for the car's weight at mid-span). The model
