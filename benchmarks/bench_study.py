@@ -5,7 +5,10 @@ Prints runs/s of each, the scaling from 1 to 2 workers, Dask's overhead per run 
 1-worker time less the serial time, per run, over the serial time of a run), the memory
 of every worker process, and the load average before and after (the machine is shared).
 The clusters are started and warmed up (one batch per worker: the imports) before the
-clock starts; their start-up is printed separately. Figures quoted in docs/study.md.
+clock starts; their start-up is printed separately. The three set-ups run back to back in
+each of ``--repeat`` rounds: the best of each, and the median over rounds of each round's
+scaling and overhead (paired, so a change of the other jobs' load between rounds
+cancels). Figures quoted in docs/study.md.
 
     python benchmarks/bench_study.py [--runs 200]
 """
@@ -96,16 +99,20 @@ def main() -> int:
         _once(_spec(2 * w, offset=2.0), client, scheduler=cluster.scheduler_address,
               batch_size=1)
     best: dict = {}
+    rounds: list[dict] = []
     try:
         for _ in range(args.repeat):  # interleaved: the other jobs' load hits all alike
+            walls = {}
             for setup in ("serial", 1, 2):
                 if setup == "serial":
                     r = _once(spec, serial=True)
                 else:
                     cluster, client, _ = clusters[setup]
                     r = _once(spec, client, scheduler=cluster.scheduler_address)
+                walls[setup] = r[0]
                 if setup not in best or r[0] < best[setup][0]:
                     best[setup] = r
+            rounds.append(walls)
         rss = {w: sorted(c.run(_rss_mb).values()) for w, (_, c, _) in clusters.items()}
     finally:
         for cluster, client, _ in clusters.values():
@@ -134,6 +141,13 @@ def main() -> int:
           f"{100 * overhead / (t_s / n):.1f} % of a run (target <= 5 %); CPU "
           f"{1e3 * cpu_over:.2f} ms = {100 * cpu_over / (cpu_s / n):.1f} % "
           f"(workers + client, 1 worker, over serial)")
+    import statistics
+
+    sc = [r[1] / r[2] for r in rounds]
+    ov = [100 * (r[1] - r["serial"]) / r["serial"] for r in rounds]
+    print(f"  per round (the three set-ups back to back): scaling median "
+          f"{statistics.median(sc):.2f}x ({', '.join(f'{x:.2f}' for x in sc)}); overhead "
+          f"median {statistics.median(ov):.1f} % ({', '.join(f'{x:.1f}' for x in ov)})")
     print("  (CPU share: CPU time of the processes running the runs over wall time and "
           "workers; below ~95 % other jobs took the cores)")
     load1 = os.getloadavg()
