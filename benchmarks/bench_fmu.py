@@ -10,7 +10,7 @@ measured in the same process:
 * ``numpy``    - the bare numpy update of the same physics (the baseline).
 
 Run: ``.venv/bin/python benchmarks/bench_fmu.py [--steps 4000]``. Prints a table; the
-figures go into the README section "FMUs".
+figures go into docs/performance.md.
 """
 
 from __future__ import annotations

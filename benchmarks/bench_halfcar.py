@@ -2,7 +2,7 @@
 full modal analysis, against a per-frequency loop measured in the same run.
 
 Run: ``.venv/bin/python benchmarks/bench_halfcar.py [--n 100000]``. Prints a table; the
-figures go into the README section "Half car (seed Task 1)".
+figures go into docs/performance.md.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@ rebuilds the dense K_a(t), C_a(t) and solves with M_a in every right-hand side c
 measured in the same process at the same tolerance, and its cost as n grows.
 
 Run: ``.venv/bin/python benchmarks/bench_monolithic.py [--rtol 1e-8] [--ns 3,10,30,100,300]``.
-Prints two tables; the figures go into the README section "Monolithic solver (seed Task 2)".
+Prints two tables; the figures go into docs/performance.md.
 
 1. The seed case (experiments/seed_bridge.yaml: 3 cosine modes, 21.97 s crossing):
    baseline vs ``solve_monolithic`` with DOP853 and with LSODA; the answers must agree to
