@@ -28,6 +28,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests"))
 
+from _timing import machine_load  # noqa: E402
 from fmu_helpers import Slave, seed_scenario  # noqa: E402
 
 from vbfmu.fmu import (  # noqa: E402
@@ -135,7 +136,7 @@ def main(argv=None):
         p50 = ensure_fmus(sc50, td)["bridge"]
         rows.append(("bridge n=50 sine, 2 contacts", *bench_bridge(sc50, p50, n)))
     print(f"python {platform.python_version()}, numpy {np.__version__}, "
-          f"{platform.machine()}, h = {H} s, {n} steps, best of 3")
+          f"{platform.machine()}, h = {H} s, {n} steps, best of 3, {machine_load()}")
     print("| FMU | doStep [us] | set+doStep+get [us] | direct do_step [us] "
           "| bare numpy [us] | doStep / numpy |")
     print("|---|---:|---:|---:|---:|---:|")

@@ -20,6 +20,7 @@ import argparse
 import time
 
 import numpy as np
+from _timing import machine_load
 
 from vbfmu.config import load_experiment
 from vbfmu.cosim import MasterSettings, run_cosim
@@ -174,7 +175,7 @@ def main():
 
     cal = calibration()
     print(f"## yardstick: a + b*dt on 4-vectors takes {cal:.2f} us here now "
-          "(about 0.6-0.8 us on an idle modern core)")
+          f"(about 0.6-0.8 us on an idle modern core); {machine_load()}")
     print("## master overhead per macro step (null slaves, seed scenario, h = 1 ms, best of 5)")
     for alg in ("gauss-seidel", "jacobi", "iterative"):
         for p in (0, 1, 2):
@@ -189,14 +190,14 @@ def main():
     walls = []
     for _ in range(2):
         t0 = time.perf_counter()
-        res = run_cosim(sc, fmus=fmus, progress=False)
+        res = run_cosim(sc, exp.master, fmus=fmus, progress=False)
         walls.append(time.perf_counter() - t0)
     steps = res.counters["steps"]
     print(f"  steps {steps}, wall (best of 2) {min(walls):.2f} s "
           f"({1e6 * min(walls) / steps:.1f} us/step)")
     _Timer.total, _Timer.calls = 0.0, 0
     t0 = time.perf_counter()
-    run_cosim(sc, fmus=fmus, progress=False, wrap=lambda role, s: Timed(s))
+    run_cosim(sc, exp.master, fmus=fmus, progress=False, wrap=lambda role, s: Timed(s))
     wall_t = time.perf_counter() - t0
     inside = _Timer.total
     print(f"  timed run: {wall_t:.2f} s, inside FMU calls {inside:.2f} s "

@@ -40,13 +40,19 @@ def test_whole_crossing_meets_the_accuracy_targets(fmus, path):
     """Seed cases at their YAML settings (h = 1 ms): y1, y2 within 1e-4 of their peaks and
     mid-span within 1e-3 of its peak over the whole run, against the monolithic solver at
     rtol 1e-10 (its own error about 2e-10 of the peaks)."""
-    sc = build_scenario(load_experiment(path))
+    exp = load_experiment(path)
+    sc = build_scenario(exp)
     ref = solve_monolithic(sc, rtol=1e-10, atol=1e-13)
-    res = run_cosim(sc, fmus=fmus, progress=False)
+    res = run_cosim(sc, exp.master, fmus=fmus, progress=False)
     assert res.success, res.message
     assert res.time[-1] == sc.t_end
     e = rel_errors(res, ref)
     assert e[0] < 1e-4 and e[1] < 1e-4 and e[2] < 1e-3, e
+    # what the YAML settings (Gauss-Seidel, second-order extrapolation with the FMUs'
+    # rates) reach, docs/cosimulation.md: 4.9e-9, 3.7e-9, 1.8e-6 (seed) and 7.6e-8,
+    # 6.4e-8, 8.1e-8 (impulse); a change that loses the rates or the event handling
+    # lands far above these
+    assert e[0] < 2e-7 and e[1] < 2e-7 and e[2] < 1e-5, e
 
 
 def test_order_of_convergence_with_fmus(fmus):

@@ -96,11 +96,11 @@ def test_vehicle_and_road_fmus_in_fmucontainer_give_the_master_result(iso_case, 
     against the monolithic solution (5e-5 for zs, 4e-4 for zu): the same scheme."""
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyNode
 
-    from vbfmu.cosim import run_cosim
+    from vbfmu.cosim import MasterSettings, run_cosim
     from vbfmu.fmu import vehicle_start_values
 
     sc, fmus = iso_case
-    h = 1e-3  # the master's default step, as run_cosim below uses
+    h = 1e-3  # the container's step and the Jacobi master's below
     veh, road = fmus["vehicle"].name, fmus["road"].name
     shutil.copy(fmus["vehicle"], tmp_path / veh)
     shutil.copy(fmus["road"], tmp_path / road)
@@ -126,9 +126,8 @@ def test_vehicle_and_road_fmus_in_fmucontainer_give_the_master_result(iso_case, 
     asm.make_fmu()
     res = _simulate_in_subprocess(tmp_path / node.name, sc.t_end, h, 0.01,
                                   [n for n, _ in outs], tmp_path / "res.npz")
-    jac = _scenario(QC, ISO, t_end=1.0, speed=20.0, output_dt=0.01,
-                    master={"algorithm": "jacobi", "step": h, "extrapolation": 1})
-    ref = run_cosim(jac, progress=False, fmus=fmus)
+    jacobi = MasterSettings(algorithm="jacobi", step=h, extrapolation=1)
+    ref = run_cosim(sc, jacobi, progress=False, fmus=fmus)
     assert np.allclose(res["time"], ref.time, rtol=0, atol=1e-9)
     for n, k in outs:
         err = np.abs(res[n] - ref[k]).max() / np.abs(ref[k]).max()

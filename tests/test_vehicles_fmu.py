@@ -55,8 +55,9 @@ def test_halfcar_fmu_recovers_the_seed_frequency_response(fmu_dir):
                 "time": {"t_end": t_end, "output_dt": 0.01},
                 "master": {"algorithm": "gauss-seidel", "step": 0.01 if v / Lr < 10 else 0.002,
                            "extrapolation": 1}}
-        sc = build_scenario(validate_experiment(data, "frf.yaml"))
-        res = run_cosim(sc, progress=False, fmu_dir=fmu_dir)
+        exp = validate_experiment(data, "frf.yaml")
+        sc = build_scenario(exp)
+        res = run_cosim(sc, exp.master, progress=False, fmu_dir=fmu_dir)
         assert res.success, res.message
         w = v / Lr
         t = res.time
