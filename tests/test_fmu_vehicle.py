@@ -32,10 +32,14 @@ def test_model_structure_dependencies(seed_vehicle_fmu):
     _, path = seed_vehicle_fmu
     md = read_model_description(str(path))
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
-    assert deps["F_1"] == ["w_1", "wd_1"]
-    assert deps["F_2"] == ["w_2", "wd_2"]
-    assert deps["der_F_2"] == sorted(["w_1", "w_2", "wd_1", "wd_2", "der_w_2", "der_wd_2"])
-    for name in ("x_1", "x_2", "v_1", "v_2", "y1", "y2", "y1_dot", "y2_dot"):
+    kicks = ["impulse_1", "impulse_2"]  # an impulse changes velocities, so these, at once
+    assert deps["F_1"] == sorted(["w_1", "wd_1", *kicks])
+    assert deps["F_2"] == sorted(["w_2", "wd_2", *kicks])
+    assert deps["der_F_2"] == sorted(["w_1", "w_2", "wd_1", "wd_2", "der_w_2", "der_wd_2",
+                                      *kicks])
+    for name in ("y1_dot", "y2_dot"):
+        assert deps[name] == kicks, name
+    for name in ("x_1", "x_2", "v_1", "v_2", "y1", "y2"):
         assert deps[name] == [], name
     assert {u.variable.name for u in md.initialUnknowns} == set(deps)
     units = {v.name: v.unit for v in md.modelVariables}

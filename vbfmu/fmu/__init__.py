@@ -23,6 +23,8 @@ from .specs import (
     FmuSpec,
     bridge_spec,
     bridge_start_values,
+    impulse_spec,
+    impulse_start_values,
     road_spec,
     scenario_specs,
     vehicle_spec,
@@ -33,8 +35,8 @@ from .specs import (
 BACKENDS = {"pythonfmu": build_pythonfmu}
 
 __all__ = ["BACKENDS", "FmuSpec", "bridge_spec", "bridge_start_values", "cache_key",
-           "ensure_fmu", "ensure_fmus", "fmu_key", "road_spec", "scenario_specs",
-           "vehicle_spec", "vehicle_start_values"]
+           "ensure_fmu", "ensure_fmus", "fmu_key", "impulse_spec", "impulse_start_values",
+           "road_spec", "scenario_specs", "vehicle_spec", "vehicle_start_values"]
 
 
 def _builder(backend: str):

@@ -1,7 +1,7 @@
 """The pythonfmu packaging of the vbfmu FMU models (:mod:`vbfmu.fmu.core`).
 
 One ``Fmi2Slave`` subclass serves every model: it reads ``vbfmu_structure.json`` from the
-FMU's resources, builds the model the structure names (vehicle, bridge, road), registers
+FMU's resources, builds the model the structure names (vehicle, bridge, road, impulse), registers
 the model's variable table with pythonfmu in table order (so the value references are
 the table positions, as in the generated modelDescription) and forwards every FMI call.
 The whole FMU state, NumPy arrays included, is saved by fmi2GetFMUstate and serialized to
@@ -31,6 +31,7 @@ from pythonfmu import __version__ as PYTHONFMU_VERSION
 from pythonfmu.enums import Fmi2Initial, Fmi2Status, Fmi2Variability
 
 from .core.bridge import BridgeModel
+from .core.impulse import ImpulseModel
 from .core.road import RoadModel
 from .core.vehicle import VehicleModel
 
@@ -52,6 +53,8 @@ def make_model(structure: dict, make_vehicle=None):
         return BridgeModel(structure)
     if kind == "road":
         return RoadModel(structure)
+    if kind == "impulse":
+        return ImpulseModel(structure)
     raise ValueError(f"{STRUCTURE_FILE}: unknown model kind {kind!r}")
 
 

@@ -20,7 +20,7 @@ class FmuSpec:
     Attributes
     ----------
     kind : str
-        ``"vehicle"``, ``"bridge"`` or ``"road"``.
+        ``"vehicle"``, ``"bridge"``, ``"road"`` or ``"impulse"``.
     file_name : str
         ``vehicle_<type>.fmu``, ``bridge_<support>_<basis>_n<n>_nc<nc>.fmu``, ...
     structure : dict
@@ -44,6 +44,7 @@ class FmuSpec:
     def model(self):
         """The :class:`~vbfmu.fmu.core.base.FmuModel` of this spec, in process."""
         from .core.bridge import BridgeModel
+        from .core.impulse import ImpulseModel
         from .core.road import RoadModel
         from .core.vehicle import VehicleModel
 
@@ -51,7 +52,8 @@ class FmuSpec:
             vt = VEHICLES[self.vehicle_type]
             s = self.vehicle_structure
             return VehicleModel(self.structure, lambda values: vt.build(values, s))
-        return {"bridge": BridgeModel, "road": RoadModel}[self.kind](self.structure)
+        return {"bridge": BridgeModel, "road": RoadModel,
+                "impulse": ImpulseModel}[self.kind](self.structure)
 
 
 def _default_experiment(scenario, step: float | None) -> dict:
@@ -84,6 +86,18 @@ def bridge_start_values(scenario) -> dict:
     p = scenario.bridge.params
     return {"L": float(p.L), "rho": float(p.rho), "EI": float(p.EI), "zeta": float(p.zeta),
             "convective": bool(scenario.convective)}
+
+
+def impulse_start_values(scenario) -> dict:
+    """Parameter values of the impulse source FMU by variable name: ``t_imp`` [s] and
+    ``I0_j`` [N s] (0 on every contact but the impulse's)."""
+    imp = scenario.impulse
+    if imp is None:
+        raise ValueError("scenario has no impulse")
+    vals = {"t_imp": float(imp.t)}
+    for j in range(scenario.vehicle.nc):
+        vals[f"I0_{j + 1}"] = float(imp.I0) if j == imp.contact else 0.0
+    return vals
 
 
 def vehicle_spec(scenario, step: float | None = None) -> FmuSpec:
@@ -141,6 +155,22 @@ def road_spec(scenario, step: float | None = None) -> FmuSpec:
         "default_experiment": _default_experiment(scenario, step),
     }
     return FmuSpec("road", f"road_{road['profile']}_nc{nc}.fmu", structure)
+
+
+def impulse_spec(scenario, step: float | None = None) -> FmuSpec:
+    """The impulse source FMU of ``scenario`` (the impulse event as a time-triggered
+    output, for masters other than vbfmu's, which apply the impulse themselves)."""
+    nc = scenario.vehicle.nc
+    structure = {
+        "kind": "impulse", "nc": int(nc),
+        "contacts": [c.name for c in scenario.vehicle.contacts],
+        "model_identifier": "vbfmu_impulse",
+        "description": f"vbfmu impulse source: impulse_j = I0_j from t_imp on, for the "
+                       f"vehicle's impulse_j inputs ({nc} contacts)",
+        "start": impulse_start_values(scenario),
+        "default_experiment": _default_experiment(scenario, step),
+    }
+    return FmuSpec("impulse", f"impulse_nc{nc}.fmu", structure)
 
 
 def scenario_specs(scenario, step: float | None = None) -> dict[str, FmuSpec]:

@@ -15,7 +15,9 @@ Variables (contact index j = 1..nc)
   ``impulse_j`` [N s]: applied once, at once, when set to a new non-zero value after
   initialization (the velocities jump; the outputs read next already show it);
 * outputs: ``x_j``, ``v_j``, ``F_j`` (depends on ``w_j``, ``wd_j``), ``der_F_j`` (on every
-  ``w``, ``wd`` and ``der_w_j``, ``der_wd_j``), ``<dof>``, ``<dof>_dot``.
+  ``w``, ``wd`` and ``der_w_j``, ``der_wd_j``), ``<dof>``, ``<dof>_dot``; ``F_j``,
+  ``der_F_j`` and ``<dof>_dot`` also depend on every ``impulse_k`` (setting it changes
+  them at once).
 """
 
 from __future__ import annotations
@@ -100,6 +102,10 @@ class VehicleModel(FmuModel):
                                derivative_of=(f"{of[0]}_{j}", of[1]) if of else None)
         w_all = tuple(f"w_{j}" for j in range(1, nc + 1)) + tuple(
             f"wd_{j}" for j in range(1, nc + 1))
+        # setting impulse_k makes the velocities jump at once: F, der_F and the DOF
+        # velocities change without time advancing (a master must set the impulse before
+        # it reads them)
+        kicks = tuple(f"impulse_{k}" for k in range(1, nc + 1))
         for j, c in enumerate(names, start=1):
             yield Variable(f"x_{j}", "output", unit="m",
                            description=f"position of contact {j} ({c}) along the bridge [m]")
@@ -109,11 +115,12 @@ class VehicleModel(FmuModel):
         for j, c in enumerate(names, start=1):
             yield Variable(f"F_{j}", "output", unit="N",
                            description=f"contact force of contact {j} ({c}) on the ground; "
-                                       f"{_SIGN} [N]", depends_on=(f"w_{j}", f"wd_{j}"))
+                                       f"{_SIGN} [N]",
+                           depends_on=(f"w_{j}", f"wd_{j}") + kicks)
         for j in range(1, nc + 1):
             yield Variable(f"der_F_{j}", "output", unit="N/s",
                            description=f"time derivative of F_{j} [N/s]",
-                           depends_on=w_all + (f"der_w_{j}", f"der_wd_{j}"))
+                           depends_on=w_all + (f"der_w_{j}", f"der_wd_{j}") + kicks)
         for d in self.dofs:
             un = units.get(d, "m")
             yield Variable(d, "output", unit=un,
@@ -121,7 +128,7 @@ class VehicleModel(FmuModel):
         for d in self.dofs:
             rate = "rad/s" if units.get(d, "m") == "rad" else "m/s"
             yield Variable(f"{d}_dot", "output", unit=rate,
-                           description=f"velocity of {d} [{rate}]")
+                           description=f"velocity of {d} [{rate}]", depends_on=kicks)
 
     # -- physics ---------------------------------------------------------------------------
     def _setup(self):
