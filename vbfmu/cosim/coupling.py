@@ -1,6 +1,8 @@
 """The two units of a vehicle-ground co-simulation and the signals between them.
 
-The contact interface (docs/ARCHITECTURE.md) fixes what flows:
+The contact interface (docs/ARCHITECTURE.md) fixes what flows, and :data:`SIGNALS`,
+:data:`POSITIONS` and :data:`IMPULSE` say it once (:func:`connections` lists every
+connection; an exported SSP connects exactly these):
 
 * ground -> vehicle: ``w_j``, ``wd_j`` with their rates ``der_w_j``, ``der_wd_j``
   (and second rates ``der2_w_j``, ``der2_wd_j`` when extrapolating to order 2);
@@ -27,12 +29,85 @@ for given sample times, so each input vector is one matrix-vector product
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .extrapolation import SignalHistory
 from .slave import SlaveBase
 
 RING = 3  # output vectors kept per unit (order 2 from finite differences needs three)
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One coupled quantity of the contact interface, one variable per contact j.
+
+    Output ``{output}_j`` of unit ``source`` feeds input ``{input}_j`` of unit ``dest``;
+    ``rate`` names the source's output that carries its time derivative (which feeds the
+    input :func:`rate_input` ``(input, 1)``); the second rate, when extrapolating to order
+    2, is the master's own (from the last two rates): no FMU outputs it.
+    """
+
+    source: str
+    output: str
+    dest: str
+    input: str
+    rate: str | None = None
+
+
+#: what the master couples every step, in port order: ground motion to the vehicle, the
+#: contact force to the ground
+SIGNALS = (
+    Signal("ground", "w", "vehicle", "w", rate="der_w"),
+    Signal("ground", "wd", "vehicle", "wd", rate="der_wd"),
+    Signal("vehicle", "F", "ground", "F", rate="der_F"),
+)
+#: contact positions and speeds, passed at the start, at events and output points (the
+#: ground continues ``x_j + v_j tau`` by itself in between)
+POSITIONS = (Signal("vehicle", "x", "ground", "x"), Signal("vehicle", "v", "ground", "v"))
+#: the impulse event: the master sets it at t_imp (a generic master connects an impulse
+#: source FMU, :mod:`vbfmu.fmu.core.impulse`)
+IMPULSE = Signal("impulse", "impulse", "vehicle", "impulse")
+
+
+def rate_input(name: str, order: int) -> str:
+    """The input that carries the ``order``-th rate of input ``name`` (``der_w``,
+    ``der2_w``)."""
+    return f"{'der' if order == 1 else f'der{order}'}_{name}"
+
+
+def _per_contact(prefixes, nc: int) -> list[str]:
+    return [f"{p}_{j}" for p in prefixes for j in range(1, nc + 1)]
+
+
+@dataclass(frozen=True)
+class Connection:
+    """One connection the master makes: ``(source unit, output) -> (dest unit, input)``
+    (units by role: ``vehicle``, ``ground``, ``impulse``)."""
+
+    source: str
+    output: str
+    dest: str
+    input: str
+
+
+def connections(nc: int, rates: bool = True, impulse: bool = False) -> list[Connection]:
+    """Every connection of the vehicle-ground coupling with ``nc`` contacts: the coupled
+    values, their rates (``rates``), the contact positions and speeds and, with
+    ``impulse``, the impulse source's outputs to the vehicle's impulse inputs.
+
+    This is what :class:`Coupling` moves and what an exported system
+    (:mod:`vbfmu.ssp`) connects; second rates are the master's and are not connections.
+    """
+    out = []
+    for s in (*SIGNALS, *POSITIONS, *((IMPULSE,) if impulse else ())):
+        for j in range(1, nc + 1):
+            out.append(Connection(s.source, f"{s.output}_{j}", s.dest, f"{s.input}_{j}"))
+            if rates and s.rate is not None:
+                out.append(Connection(s.source, f"{s.rate}_{j}", s.dest,
+                                      f"{rate_input(s.input, 1)}_{j}"))
+    return out
 
 
 class _Ring:
@@ -172,21 +247,23 @@ class Coupling:
         self.vehicle, self.ground = vehicle, ground
         self.nc, self.n, self.nv = nc, n, len(dofs)
         self.order = order
-        J = range(1, nc + 1)
 
         def names(prefixes):
-            return [f"{p}_{j}" for p in prefixes for j in J]
+            return _per_contact(prefixes, nc)
 
-        vin = names(("w", "wd"))
-        if order >= 1:
-            vin += names(("der_w", "der_wd"))
-        if order >= 2:
-            vin += names(("der2_w", "der2_wd"))
-        gin = names(("F",))
-        if order >= 1:
-            gin += names(("der_F",))
-        if order >= 2:
-            gin += names(("der2_F",))
+        def inputs(signals):
+            """values, rates, second rates (up to ``order``) of ``signals`` at the dest."""
+            base = [s.input for s in signals]
+            return names(base + [rate_input(b, k) for k in range(1, order + 1)
+                                 for b in base])
+
+        def outputs(signals):
+            """values and rates of ``signals`` at the source."""
+            return names([s.output for s in signals] + [s.rate for s in signals])
+
+        to_veh = [s for s in SIGNALS if s.dest == "vehicle"]
+        to_gnd = [s for s in SIGNALS if s.dest == "ground"]
+        vin, gin = inputs(to_veh), inputs(to_gnd)
         for unit, needed in ((vehicle, vin), (ground, gin)):
             missing = [x for x in needed if not unit.has(x)]
             if missing and order == 2 and all(m.startswith("der2_") for m in missing):
@@ -196,17 +273,17 @@ class Coupling:
                                    "no second-rate inputs (der2_*): extrapolation order 2 "
                                    "needs them; use master.extrapolation <= 1")
         self.veh_in = vehicle.real_port(vin)
-        self.veh_out = vehicle.real_port(names(("F", "der_F")))
-        self.veh_pos = vehicle.real_port(names(("x", "v")))
+        self.veh_out = vehicle.real_port(outputs(to_gnd))
+        self.veh_pos = vehicle.real_port(names([s.output for s in POSITIONS]))
         self.veh_state = vehicle.real_port(list(dofs) + [f"{d}_dot" for d in dofs]) \
             if dofs else None
         self.gnd_in = ground.real_port(gin)
-        self.gnd_pos = ground.real_port(names(("x", "v")))
-        self.gnd_out = ground.real_port(names(("w", "wd", "der_w", "der_wd")))
+        self.gnd_pos = ground.real_port(names([s.input for s in POSITIONS]))
+        self.gnd_out = ground.real_port(outputs(to_veh))
         self.gnd_state = ground.real_port([f"q{i}" for i in range(1, n + 1)]
                                           + [f"qd{i}" for i in range(1, n + 1)]) if n else None
-        self.impulse = vehicle.real_port(names(("impulse",))) if vehicle.has("impulse_1") \
-            else None
+        imp = names([IMPULSE.input])
+        self.impulse = vehicle.real_port(imp) if vehicle.has(imp[0]) else None
         self.vring = _Ring(self.veh_out, 2 * nc)
         self.gring = _Ring(self.gnd_out, 4 * nc)
         self.vstate = np.zeros(2 * self.nv)  # u, u_dot at the last read_states
