@@ -285,9 +285,23 @@ def build_scenario(exp) -> Scenario:
 
     u0 = np.array([vc.initial.get(d, 0.0) for d in vehicle.dofs], dtype=float)
     ud0 = np.array([vc.initial.get(d + "_dot", 0.0) for d in vehicle.dofs], dtype=float)
+    return assemble_scenario(exp.name, model, t_start, t_end, exp.time.output_dt,
+                             impulse=impulse, u0=u0, ud0=ud0, source=src)
+
+
+def assemble_scenario(name: str, model: CoupledModel, t_start: float, t_end: float,
+                      output_dt: float, *, impulse: Impulse | None = None, u0=None, ud0=None,
+                      source: str | None = None) -> Scenario:
+    """The :class:`Scenario` of ``model`` over ``[t_start, t_end]`` [s]: its event times
+    (the impulse, a contact entering or leaving the span, a contact reaching a road
+    breakpoint) and the output grid of step ``output_dt`` [s] with the samples just before
+    and after every event.
+
+    What :func:`build_scenario` ends with, and what a system read from another source
+    (an SSP, :mod:`vbfmu.ssp`) is turned into, so both define events and outputs alike.
+    """
     events = _event_times(model, t_start, t_end, impulse)
-    t_out, out_event = with_event_samples(output_grid(t_start, t_end, exp.time.output_dt),
-                                          events)
-    return Scenario(name=exp.name, model=model, t_start=t_start, t_end=t_end, t_out=t_out,
-                    impulse=impulse, events=events, u0=u0, ud0=ud0, source=src,
+    t_out, out_event = with_event_samples(output_grid(t_start, t_end, output_dt), events)
+    return Scenario(name=name, model=model, t_start=t_start, t_end=t_end, t_out=t_out,
+                    impulse=impulse, events=events, u0=u0, ud0=ud0, source=source,
                     out_event=out_event)
