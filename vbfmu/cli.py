@@ -21,6 +21,7 @@ COMMANDS = {
     "derive": "derive",
     "modal": "modal",
     "build": "build",
+    "export-ssp": "export_ssp",
     "run": "run",
     "compare": "compare",
     "convergence": "convergence",

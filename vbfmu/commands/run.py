@@ -1,4 +1,7 @@
-"""``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment.
+"""``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment;
+``vbfmu run SYSTEM.ssp``: run the system of an SSP archive (``vbfmu export-ssp``'s, or
+another tool's with vbfmu FMUs) with vbfmu's master, wired and parametrized as its SSD and
+parameter sets say (docs/ssp.md).
 
 Writes ``DIR/results.csv`` (time-first named channels, the same columns for both solvers),
 ``DIR/summary.json`` (solver, status, wall time, counters, peaks, DAF) and the plots.
@@ -25,7 +28,7 @@ def register(subparsers) -> None:
         ),
         epilog="example: vbfmu run experiments/seed_bridge.yaml --solver monolithic",
     )
-    p.add_argument("experiment", help="experiment YAML file")
+    p.add_argument("experiment", help="experiment YAML file, or an SSP archive (.ssp)")
     p.add_argument("--solver", choices=("cosim", "monolithic"), default=None,
                    help="override the experiment's 'solver'")
     p.add_argument("--out", metavar="DIR", default=None,
@@ -41,29 +44,13 @@ def register(subparsers) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..config import load_experiment
-    from ..errors import ConfigError, VbfmuError
     from ..output import write_run
-    from ..scenario import build_scenario
 
-    exp = load_experiment(args.experiment)
-    solver = args.solver or exp.solver
-    scenario = build_scenario(exp)
-    if solver == "monolithic":
-        from ..monolithic import solve_monolithic
-
-        result = solve_monolithic(scenario, exp.monolithic, rtol=args.rtol, atol=args.atol,
-                                  method=args.method)
+    if str(args.experiment).lower().endswith(".ssp"):
+        result = _run_ssp(args)
+        scenario = result.scenario
     else:
-        if any(v is not None for v in (args.rtol, args.atol, args.method)):
-            raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
-                              exp.source, "solver")
-        try:
-            from ..cosim import run_cosim
-        except ImportError as exc:
-            raise VbfmuError(f"co-simulation solver not available ({exc}); "
-                             "use --solver monolithic") from None
-        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None)
+        result, scenario = _run_experiment(args)
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
     paths = write_run(result, scenario, out, plots=not args.no_plots)
@@ -78,3 +65,48 @@ def run(args: argparse.Namespace) -> int:
         print(f"vbfmu: error: run {result.status}: {result.message}", file=sys.stderr)
         return 1
     return 0
+
+
+def _run_ssp(args):
+    from ..monolithic.solver import resolve_settings
+    from ..ssp import run_ssp
+
+    solver = args.solver or "cosim"
+    if solver == "cosim":
+        _no_monolithic_flags(args, str(args.experiment))
+    mono = resolve_settings(rtol=args.rtol, atol=args.atol, method=args.method) \
+        if solver == "monolithic" else None
+    return run_ssp(args.experiment, solver, progress=False if args.quiet else None,
+                   monolithic=mono)
+
+
+def _run_experiment(args):
+    from ..config import load_experiment
+    from ..errors import VbfmuError
+    from ..scenario import build_scenario
+
+    exp = load_experiment(args.experiment)
+    solver = args.solver or exp.solver
+    scenario = build_scenario(exp)
+    if solver == "monolithic":
+        from ..monolithic import solve_monolithic
+
+        result = solve_monolithic(scenario, exp.monolithic, rtol=args.rtol, atol=args.atol,
+                                  method=args.method)
+    else:
+        _no_monolithic_flags(args, exp.source)
+        try:
+            from ..cosim import run_cosim
+        except ImportError as exc:
+            raise VbfmuError(f"co-simulation solver not available ({exc}); "
+                             "use --solver monolithic") from None
+        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None)
+    return result, scenario
+
+
+def _no_monolithic_flags(args, source) -> None:
+    if any(v is not None for v in (args.rtol, args.atol, args.method)):
+        from ..errors import ConfigError
+
+        raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
+                          source, "solver")
