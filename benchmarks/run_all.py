@@ -1,6 +1,7 @@
 """Run every benchmark script in this folder, one after the other (``make bench``).
 
-Each script prints its own table; the figures quoted in docs/performance.md and docs/study.md come from these runs.
+Each script prints its own table; the figures quoted in docs/performance.md and
+docs/study.md come from these runs.
 """
 
 from __future__ import annotations

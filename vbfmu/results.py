@@ -53,7 +53,7 @@ class SimulationResult:
     message: str = ""
     counters: dict = field(default_factory=dict)
     info: dict = field(default_factory=dict)
-    event: np.ndarray = None
+    event: np.ndarray = None  # type: ignore[assignment]  # None: all 0, set in __post_init__
     #: the :class:`~vbfmu.scenario.Scenario` the result was computed for (when known)
     scenario: object = field(default=None, repr=False, compare=False)
 
@@ -214,7 +214,7 @@ class SimulationResult:
         names = lines[0].split(",")
         data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
         first = 2 if names[1:2] == ["event"] else 1
-        event = data[:, 1].astype(int) if first == 2 else None
+        event = data[:, 1].astype(int) if first == 2 else np.zeros(len(data), dtype=int)
         return cls(data[:, 0], {n: data[:, i + first] for i, n in enumerate(names[first:])},
                    solver=solver, status=status, message=message, event=event)
 
