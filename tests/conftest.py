@@ -31,3 +31,12 @@ def seed_fmus(fmu_dir):
 
     sc = seed_scenario()
     return sc, ensure_fmus(sc, fmu_dir, step=SEED_STEP)
+
+
+@pytest.fixture(scope="session")
+def ssp_exports(tmp_path_factory, fmu_dir):
+    """SSP archives of the experiments, each exported once per session
+    (``ssp_exports.get("seed_bridge")``; ``full=True``: the whole crossing)."""
+    from ssp_helpers import Exports
+
+    return Exports(tmp_path_factory.mktemp("ssp"), fmu_dir)

@@ -105,12 +105,10 @@ def write_ssd(d: SystemDescription) -> bytes:
     if d.connections:
         ce = etree.SubElement(system, q("ssd", "Connections"))
         for k in d.connections:
-            a = {"startConnector": k.start_connector, "endConnector": k.end_connector}
-            if k.start_element:
-                a["startElement"] = k.start_element
-            if k.end_element:
-                a["endElement"] = k.end_element
-            etree.SubElement(ce, q("ssd", "Connection"), a)
+            a = {"startElement": k.start_element, "startConnector": k.start_connector,
+                 "endElement": k.end_element, "endConnector": k.end_connector}
+            etree.SubElement(ce, q("ssd", "Connection"),
+                             {n: v for n, v in a.items() if v is not None})
     if d.units:
         root.append(units_element(d.units, "ssd"))
     de = {}
