@@ -24,7 +24,7 @@ from .model import (
     SystemDescription,
 )
 from .ssv import parameter_set, read_parameter_set
-from .xml import FMU_TYPE, MASTER, NS, SSV_TYPE, VBFMU_NS, fmt, parse_bool, q
+from .xml import FMU_TYPE, MASTER, NS, SSV_TYPE, VBFMU_NS, fmt, parse_bool, parse_root, q
 
 #: ``type`` of the annotation with the step of a generic fixed-step master
 FIXED_STEP = "vbfmu.fixed-step"
@@ -201,12 +201,7 @@ def parse_ssd(data: bytes) -> SystemDescription:
         Not well-formed, not an SSD, or content vbfmu does not support (the message says
         which element).
     """
-    try:
-        root = etree.fromstring(data)
-    except etree.XMLSyntaxError as exc:
-        raise ValueError(f"not well-formed XML: {exc}") from None
-    if root.tag != q("ssd", "SystemStructureDescription"):
-        raise ValueError(f"root element is {root.tag}, not ssd:SystemStructureDescription")
+    root = parse_root(data, "ssd", "SystemStructureDescription")
     system = root.find("ssd:System", NS)
     if system is None:
         raise ValueError("no ssd:System")

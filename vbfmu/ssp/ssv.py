@@ -6,7 +6,7 @@ from __future__ import annotations
 from lxml import etree
 
 from .model import ParameterValue
-from .xml import NS, fmt, parse_bool, q
+from .xml import NS, fmt, parse_bool, parse_root, q
 
 _TYPES = ("Real", "Integer", "Boolean", "String")
 
@@ -70,10 +70,4 @@ def read_parameter_set(element) -> list[ParameterValue]:
 
 def parse_ssv(data: bytes) -> list[ParameterValue]:
     """The parameters of an SSV file (``ValueError`` if it is not one)."""
-    try:
-        root = etree.fromstring(data)
-    except etree.XMLSyntaxError as exc:
-        raise ValueError(f"not well-formed XML: {exc}") from None
-    if root.tag != q("ssv", "ParameterSet"):
-        raise ValueError(f"root element is {root.tag}, not ssv:ParameterSet")
-    return read_parameter_set(root)
+    return read_parameter_set(parse_root(data, "ssv", "ParameterSet"))

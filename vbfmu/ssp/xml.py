@@ -40,6 +40,25 @@ def fmt(value) -> str:
     return str(value)
 
 
+def parse_root(data: bytes, prefix: str, tag: str):
+    """The root element of the XML ``data``, which must be ``prefix:tag``.
+
+    Raises
+    ------
+    ValueError
+        Not well-formed XML, or another root element.
+    """
+    from lxml import etree
+
+    try:
+        root = etree.fromstring(data)
+    except etree.XMLSyntaxError as exc:
+        raise ValueError(f"not well-formed XML: {exc}") from None
+    if root.tag != q(prefix, tag):
+        raise ValueError(f"root element is {root.tag}, not {prefix}:{tag}")
+    return root
+
+
 def parse_bool(text: str) -> bool:
     """xs:boolean: ``true``/``1`` or ``false``/``0``."""
     t = text.strip()
