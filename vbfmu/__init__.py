@@ -17,6 +17,7 @@ scenario.py  an experiment as physics objects, time span and events.
 monolithic/  reference solver of the coupled system.
 cosim/       FMI co-simulation master on fmpy.
 fmu/         the FMU models and their build (pythonfmu).
+ssp/         the coupled system as an SSP file: export, read, run (docs/ssp.md).
 analysis/    modal analysis, FRF, comfort, sweeps, comparisons; halfcar/ the seed's
              Lagrange derivation; plots/ the figures; commands/ the CLI.
 """
@@ -26,13 +27,15 @@ from __future__ import annotations
 __version__ = "0.2.0"
 
 __all__ = ["VEHICLES", "Experiment", "SimulationResult", "__version__", "build_fmus",
-           "build_vehicle", "compare", "load_experiment", "register_vehicle", "simulate"]
+           "build_vehicle", "compare", "export_ssp", "load_experiment", "register_vehicle",
+           "run_ssp", "simulate"]
 
 _LAZY = {
     "simulate": "vbfmu.api", "load_experiment": "vbfmu.api", "build_fmus": "vbfmu.api",
     "compare": "vbfmu.api", "SimulationResult": "vbfmu.results",
     "Experiment": "vbfmu.config.experiment", "VEHICLES": "vbfmu.vehicles",
     "register_vehicle": "vbfmu.vehicles", "build_vehicle": "vbfmu.vehicles",
+    "export_ssp": "vbfmu.ssp", "run_ssp": "vbfmu.ssp",
 }
 
 

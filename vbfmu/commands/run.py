@@ -32,7 +32,7 @@ def register(subparsers) -> None:
     p.add_argument("--solver", choices=("cosim", "monolithic"), default=None,
                    help="override the experiment's 'solver'")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output directory (default results/<name>/)")
+                   help="output directory (default results/<name>/; for X.ssp results/X/)")
     p.add_argument("--rtol", type=float, default=None,
                    help="monolithic: relative tolerance (default monolithic.rtol)")
     p.add_argument("--atol", type=float, default=None,
@@ -49,10 +49,12 @@ def run(args: argparse.Namespace) -> int:
     if str(args.experiment).lower().endswith(".ssp"):
         result = _run_ssp(args)
         scenario = result.scenario
+        name = Path(args.experiment).stem     # not the experiment's folder: compare both
     else:
         result, scenario = _run_experiment(args)
+        name = scenario.name
 
-    out = Path(args.out) if args.out else Path("results") / scenario.name
+    out = Path(args.out) if args.out else Path("results") / name
     paths = write_run(result, scenario, out, plots=not args.no_plots)
     if not args.quiet:
         c = result.counters
