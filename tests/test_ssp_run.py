@@ -224,8 +224,10 @@ def _run_fails(path, tmp_path, capsys, *words) -> str:
     (_text_edit(SSD, '<ssd:Connection startElement="vehicle" startConnector="F_2" '
                 'endElement="bridge" endConnector="F_2"/>', ""),
      (SSD, "connection vehicle.F_2 -> bridge.F_2 is missing",)),
+    (_text_edit(SSD, 'algorithm="gauss-seidel"', 'algorithm="leapfrog"'),
+     (SSD, "vbfmu master settings: algorithm", "'leapfrog'")),
 ], ids=["missing FMU", "malformed SSD", "schema violation", "unknown variable",
-        "unknown parameter", "missing connection"])
+        "unknown parameter", "missing connection", "bad master settings"])
 def test_bad_ssp_is_one_line_exit_2(ssp_exports, tmp_path, capsys, edit, words):
     with zipfile.ZipFile(ssp_exports.get("seed_bridge")) as z:
         files = {n: z.read(n) for n in z.namelist()}

@@ -69,7 +69,11 @@ def plan(system: SspSystem) -> RunPlan:
     veh, gnd = by_role["vehicle"], by_role["ground"]
     imp = by_role.get("impulse")
     rates = _check_wiring(system, by_role)
-    sc = _scenario(system, veh, gnd, imp)
+    try:
+        sc = _scenario(system, veh, gnd, imp)
+    except KeyError as exc:  # an FMU whose structure or variables are not vbfmu's
+        raise system.fail(f"a component's FMU lacks {exc} (not the variables and structure "
+                          "of a vbfmu FMU of this version)") from None
     settings, annotated = _settings(system, veh, rates)
     _check_start_values(system, sc, veh, gnd)
     return RunPlan(sc, settings, {"vehicle": veh.path, gnd.kind: gnd.path}, rates, annotated)
@@ -222,7 +226,10 @@ def _settings(system: SspSystem, veh, rates: bool):
         kw = {"step": step} if step else {}
         return MasterSettings(**kw, extrapolation=1 if rates else 0, use_rates=rates), False
     except ValueError as exc:
-        raise system.fail(f"vbfmu master settings: {exc}".splitlines()[0]) from None
+        errors = getattr(exc, "errors", None)   # pydantic: one entry per bad field
+        why = "; ".join(f"{'.'.join(map(str, e['loc']))}: {e['msg']}" for e in errors()) \
+            if callable(errors) else str(exc)
+        raise system.fail(f"vbfmu master settings: {why}") from None
 
 
 def _check_start_values(system, sc, veh, gnd) -> None:
