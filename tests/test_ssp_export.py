@@ -213,3 +213,26 @@ def test_fmpy_simulates_the_seed_ssp(ssp_exports, fmu_dir):
         r = np.interp(t[inside] + h, ref.time, ref[k])
         err = np.max(np.abs(res[k][inside] - r)) / np.max(np.abs(ref[k]))
         assert err < bound, (k, err)
+
+
+def test_fmus_without_rate_variables_get_value_connections_only():
+    """An FMU built without its der_* inputs (it takes rates through
+    fmi2SetRealInputDerivatives) gets no rate connection and no connector it lacks."""
+    from fmu_helpers import seed_scenario
+
+    from vbfmu.cosim import MasterSettings
+    from vbfmu.cosim.coupling import connections
+    from vbfmu.ssp.export import system_specs
+    from vbfmu.ssp.system import describe_system
+
+    sc = seed_scenario()
+    specs = system_specs(sc, 1e-3)
+    exposed = {n: {v.name for v in s.model().variables if not v.name.startswith("der")}
+               for n, s in specs.items()}
+    d = describe_system(sc, specs, {n: f"{n}.fmu" for n in specs}, MasterSettings(), 0.01,
+                        exposed)
+    role = {"vehicle": "vehicle", "ground": "bridge"}
+    assert {(k.start_element, k.start_connector, k.end_element, k.end_connector)
+            for k in d.connections} == {(role[c.source], c.output, role[c.dest], c.input)
+                                        for c in connections(2, rates=False)}
+    assert all(not c.name.startswith("der") for comp in d.components for c in comp.connectors)

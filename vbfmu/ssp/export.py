@@ -85,7 +85,7 @@ def export_ssp(experiment, out=None, *, backend: str | None = None,
     specs = system_specs(sc, exp.master.step)
     fmus = {name: ensure_fmu(spec, fmu_dir, force, backend) for name, spec in specs.items()}
     d = describe_system(sc, specs, {n: p.name for n, p in fmus.items()}, exp.master,
-                        exp.time.output_dt)
+                        exp.time.output_dt, {n: _variables(p) for n, p in fmus.items()})
     d.generation_tool = _tool(backend)
     members: dict = {SSD_FILE: write_ssd(d)}
     for c in d.components:
@@ -103,6 +103,13 @@ def export_ssp(experiment, out=None, *, backend: str | None = None,
     except OSError as exc:
         raise ConfigError(f"cannot write {dest}: {exc.strerror or exc}", None, "--out") \
             from None
+
+
+def _variables(fmu) -> set[str]:
+    """The variable names of an FMU file (its modelDescription)."""
+    from fmpy import read_model_description
+
+    return {v.name for v in read_model_description(str(fmu), validate=False).modelVariables}
 
 
 def _tool(backend: str) -> str:

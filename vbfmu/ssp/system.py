@@ -62,8 +62,8 @@ def role_components(specs: dict) -> dict[str, str]:
     return {"vehicle": "vehicle", "ground": ground, "impulse": "impulse"}
 
 
-def describe_system(scenario, specs: dict, files: dict, settings, output_dt: float
-                    ) -> SystemDescription:
+def describe_system(scenario, specs: dict, files: dict, settings, output_dt: float,
+                    exposed: dict | None = None) -> SystemDescription:
     """The system of ``scenario`` co-simulated with the FMUs ``files``.
 
     Parameters
@@ -77,21 +77,39 @@ def describe_system(scenario, specs: dict, files: dict, settings, output_dt: flo
         The experiment's master settings (the annotation vbfmu's master reads back).
     output_dt : float
         The experiment's output interval [s].
+    exposed : dict, optional
+        Component name -> the variable names its FMU file has (default: its whole
+        variable table); an FMU built without its rate inputs gets no rate connections
+        (it takes the rates through fmi2SetRealInputDerivatives).
     """
     roles = role_components(specs)
     nc = scenario.vehicle.nc
-    links = [Connection(roles[c.source], c.output, roles[c.dest], c.input)
-             for c in connections(nc, rates=True, impulse="impulse" in specs)]
+    tables = {name: spec.model().variables for name, spec in specs.items()}
+    names = {name: {v.name for v in variables} for name, variables in tables.items()}
+    if exposed is not None:
+        names = {name: names[name] & set(exposed[name]) for name in names}
+
+    def links_of(rates):
+        return [Connection(roles[c.source], c.output, roles[c.dest], c.input)
+                for c in connections(nc, rates=rates, impulse="impulse" in specs)]
+
+    # the rates where both FMUs have them as variables
+    links = links_of(True)
+    if not all(k.start_connector in names[k.start_element]
+               and k.end_connector in names[k.end_element] for k in links):
+        links = links_of(False)
     connected = {(k.start_element, k.start_connector) for k in links} | {
         (k.end_element, k.end_connector) for k in links}
     used_units: set[str] = set()
     components = []
     for name, spec in specs.items():
-        variables = spec.model().variables
+        variables = tables[name]
         start = spec.start_values
         conns, values = [], []
         for v in variables:
             unit = v.unit or None
+            if v.name not in names[name]:
+                continue
             if v.causality == "input" and (name, v.name) not in connected:
                 continue  # an SSD connector is a promise to connect it (FMPy requires it)
             conns.append(Connector(v.name, v.causality, v.type, unit))
