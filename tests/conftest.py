@@ -45,3 +45,12 @@ def cli_fmu_work(tmp_path_factory):
     o = run_inproc(["build", p, "--out", d / "fmus"], d)
     assert o.rc == 0, o.err
     return d, p
+
+
+@pytest.fixture(scope="session")
+def ssp_exports(tmp_path_factory, fmu_dir):
+    """SSP archives of the experiments, each exported once per session
+    (``ssp_exports.get("seed_bridge")``; ``full=True``: the whole crossing)."""
+    from ssp_helpers import Exports
+
+    return Exports(tmp_path_factory.mktemp("ssp"), fmu_dir)

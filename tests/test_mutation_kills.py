@@ -131,8 +131,10 @@ def test_profiles_need_strictly_increasing_positions():
     from vbfmu.physics.road import TabulatedRoad
 
     TabulatedRoad([0.0, 1.0, 2.0], [0.0, 0.1, 0.0])
-    with pytest.raises(ValueError, match="strictly increasing"):
+    with pytest.raises(ValueError, match=r"strictly increasing: x\[2\] = 1 after x\[1\] = 1"):
         TabulatedRoad([0.0, 1.0, 1.0, 2.0], [0.0, 0.1, 0.1, 0.0])
+    with pytest.raises(ValueError, match=r"x\[3\] = 1.5 after x\[2\] = 2"):
+        TabulatedRoad([0.0, 1.0, 2.0, 1.5], [0.0, 0.1, 0.1, 0.0])
 
 
 def test_bridge_damping_ratio_below_one():

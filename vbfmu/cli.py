@@ -25,10 +25,13 @@ COMMANDS = {
     "derive": "derive",
     "modal": "modal",
     "build": "build",
+    "export-ssp": "export_ssp",
     "run": "run",
     "compare": "compare",
     "convergence": "convergence",
     "sweep": "sweep",
+    "study": "study",
+    "describe": "describe",
 }
 
 

@@ -76,6 +76,16 @@ def check_target(path, key: str = "--out") -> Path:
     return p
 
 
+def check_file_target(path, key: str = "--out") -> Path:
+    """A file to be written (atomically, by its writer): not a folder, and its folder one
+    we can create and write into. Nothing is created."""
+    p = Path(os.path.expanduser(os.fspath(path)))
+    if p.is_dir():
+        raise ConfigError("is a folder, not a file; give a file name", str(p), key)
+    check_target(p.parent if str(p.parent) else Path("."), key)
+    return p
+
+
 def check_writable_dir(path, key: str = "--out") -> Path:
     """:func:`check_target`, then create the folder and prove it writable (a cache folder
     written file by file, e.g. the FMU folder)."""
@@ -318,5 +328,5 @@ def prepare_all(dirs) -> contextlib.ExitStack:
     return stack
 
 
-__all__ = ["MARKER", "ResultDir", "check_target", "check_writable_dir", "locked",
-           "prepare_all"]
+__all__ = ["MARKER", "ResultDir", "check_file_target", "check_target", "check_writable_dir",
+           "locked", "prepare_all"]

@@ -71,7 +71,8 @@ def monolithic_settings(exp, rtol=None, atol=None, method=None):
     from ..monolithic.solver import resolve_settings
 
     try:
-        return resolve_settings(exp.monolithic, rtol=rtol, atol=atol, method=method)
+        return resolve_settings(exp.monolithic if exp is not None else None, rtol=rtol,
+                                atol=atol, method=method)
     except ValidationError as exc:
         key, msg = describe_error(exc)
         raise ConfigError(msg, None, f"--{key}") from None

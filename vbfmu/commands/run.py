@@ -1,4 +1,7 @@
-"""``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment.
+"""``vbfmu run EXPERIMENT.yaml [--solver cosim|monolithic] [--out DIR]``: run one experiment;
+``vbfmu run SYSTEM.ssp``: run the system of an SSP archive (``vbfmu export-ssp``'s, or
+another tool's with vbfmu FMUs) with vbfmu's master, wired and parametrized as its SSD and
+parameter sets say (docs/ssp.md).
 
 Writes ``DIR/results.csv`` (time-first named channels, the same columns for both solvers),
 ``DIR/summary.json`` (solver, status, wall time, counters, peaks, DAF) and the plots, all
@@ -34,11 +37,11 @@ def register(subparsers) -> None:
         ),
         epilog="example: vbfmu run experiments/seed_bridge.yaml --solver monolithic",
     )
-    p.add_argument("experiment", help="experiment YAML file")
+    p.add_argument("experiment", help="experiment YAML file, or an SSP archive (.ssp)")
     p.add_argument("--solver", choices=("cosim", "monolithic"), default=None,
                    help="override the experiment's 'solver'")
     p.add_argument("--out", metavar="DIR", default=None,
-                   help="output directory (default results/<name>/)")
+                   help="output directory (default results/<name>/; for X.ssp results/X/)")
     p.add_argument("--rtol", type=float, default=None,
                    help="monolithic: relative tolerance (default monolithic.rtol)")
     p.add_argument("--atol", type=float, default=None,
@@ -65,11 +68,27 @@ def channel_names(scenario) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..output import write_run
+
+    if str(args.experiment).lower().endswith(".ssp"):
+        result, scenario, paths = _run_ssp(args, write_run)
+    else:
+        result, scenario, paths = _run_experiment(args, write_run)
+    if not args.quiet:
+        c = result.counters
+        counters = ", ".join(f"{k} {v}" for k, v in c.items())
+        wall = result.info.get("wall_time_s")
+        wall_s = f" in {wall:.3g} s" if isinstance(wall, float) else ""
+        print(f"{scenario.name}: {result.solver} {result.status}{wall_s} ({counters})")
+        print("wrote " + ", ".join(str(p) for p in paths))
+    return exit_status(result)
+
+
+def _run_experiment(args, write_run):
     from .. import _markers
     from ..analysis.compare import resolve_tolerances
     from ..config import load_experiment
-    from ..errors import ConfigError, VbfmuError
-    from ..output import write_run
+    from ..errors import VbfmuError
     from ..scenario import build_scenario
 
     exp = load_experiment(args.experiment)
@@ -89,9 +108,7 @@ def run(args: argparse.Namespace) -> int:
             result = solve_monolithic(scenario, settings, progress=progress)
             paths = _write(out, result, scenario, args, write_run)
     else:
-        if any(v is not None for v in (args.rtol, args.atol, args.method)):
-            raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
-                              exp.source, "solver")
+        _no_monolithic_flags(args, exp.source)
         try:
             from ..cosim import run_cosim
         except ImportError as exc:
@@ -105,14 +122,44 @@ def run(args: argparse.Namespace) -> int:
         with out:
             result = run_cosim(scenario, exp.master, backend=backend, progress=progress)
             paths = _write(out, result, scenario, args, write_run)
-    if not args.quiet:
-        c = result.counters
-        counters = ", ".join(f"{k} {v}" for k, v in c.items())
-        wall = result.info.get("wall_time_s")
-        wall_s = f" in {wall:.3g} s" if isinstance(wall, float) else ""
-        print(f"{scenario.name}: {result.solver} {result.status}{wall_s} ({counters})")
-        print("wrote " + ", ".join(str(p) for p in paths))
-    return exit_status(result)
+    return result, scenario, paths
+
+
+def _run_ssp(args, write_run):
+    """``vbfmu run X.ssp``: results/X/ (not the experiment's folder: compare both)."""
+    from ..config.experiment import folder_name_problem
+    from ..errors import ConfigError
+    from ..ssp import run_ssp
+
+    path = Path(args.experiment)
+    if path.is_dir() or not path.is_file():
+        raise ConfigError("is a folder, not an SSP archive" if path.is_dir()
+                          else "SSP archive not found", str(path))
+    name = path.stem
+    why = folder_name_problem(name)
+    if why is not None and args.out is None:
+        raise ConfigError(f"the file name {name!r} cannot name the result folder ({why}); "
+                          "give --out", str(path))
+    solver = args.solver or "cosim"
+    mono = None
+    if solver == "cosim":
+        _no_monolithic_flags(args, str(path))
+    else:
+        mono = monolithic_settings(None, args.rtol, args.atol, args.method)
+    out = result_dir(args.out or Path("results") / name, args, "run").prepare()
+    with out:
+        result = run_ssp(path, solver, progress=progress_choice(args), monolithic=mono)
+        scenario = result.scenario
+        paths = _write(out, result, scenario, args, write_run)
+    return result, scenario, paths
+
+
+def _no_monolithic_flags(args, source) -> None:
+    if any(v is not None for v in (args.rtol, args.atol, args.method)):
+        from ..errors import ConfigError
+
+        raise ConfigError("--rtol/--atol/--method apply to --solver monolithic only",
+                          source, "solver")
 
 
 def _write(out, result, scenario, args, write_run):
