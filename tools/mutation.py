@@ -45,6 +45,13 @@ TESTS = {
                          "tests/test_mutation_kills.py"],
 }
 
+#: ``--recheck``: the survivors of a run against every test of the area that runs without
+#: building FMU files (a wider net than :data:`TESTS`, too slow for every mutant)
+WIDE = sorted({*TESTS["vbfmu/physics"], *TESTS["vbfmu/cosim"], *TESTS["vbfmu/monolithic"],
+               "tests/test_road_iso8608.py", "tests/test_comfort.py", "tests/test_sweep.py",
+               "tests/test_vehicles_extra.py", "tests/test_halfcar_frf.py",
+               "tests/test_cosim_faults.py", "tests/test_experiments.py"})
+
 SWAP = {ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
         ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt,
         ast.Eq: ast.NotEq, ast.NotEq: ast.Eq, ast.And: ast.Or, ast.Or: ast.And,
@@ -137,7 +144,14 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seed", type=int, default=11)
     ap.add_argument("--out", default=str(REPO / "tools" / "mutation-results.json"))
+    ap.add_argument("--recheck", metavar="JSON", default=None,
+                    help="re-run the survivors of an earlier run against the wider test set "
+                         "(WIDE); writes JSON with their new status")
+    ap.add_argument("--first", default="", help="--recheck: files (comma-separated parts "
+                    "of their paths) whose survivors go first")
     args = ap.parse_args()
+    if args.recheck:
+        return recheck(args)
 
     all_sites = [s for pkg in PACKAGES for f in sorted((REPO / pkg).glob("*.py"))
                  for s in sites(f)]
@@ -198,6 +212,54 @@ def main() -> int:
           f"({len(all_sites)} sites)")
     for r in survived:
         print(f"SURVIVED {r['file']}:{r['line']} {r['what']}")
+    return 0
+
+
+def recheck(args) -> int:
+    """The survivors of ``args.recheck`` against :data:`WIDE` (the same mutants)."""
+    data = json.loads(Path(args.recheck).read_text())
+    survivors = [r for r in data["results"] if r["status"] == "survived"]
+    first = [f for f in (args.first or "").split(",") if f]
+    survivors.sort(key=lambda r: next((i for i, f in enumerate(first) if f in r["file"]),
+                                      len(first)))
+    base = Path(tempfile.mkdtemp(prefix="vbfmu-mutation-"))
+    tests = [t for t in WIDE if (REPO / t).exists()]
+    status, clean = run_tests(scratch(0, base), tests, 3600)
+    if status != "survived":
+        print("the wide test set fails without a mutant: fix it first")
+        return 2
+    print(f"rechecking {len(survivors)} survivors against {len(tests)} test files "
+          f"(clean run {clean:.0f} s)", flush=True)
+    end = time.monotonic() + 60 * args.budget
+    out = []
+
+    def lane(j):
+        d = scratch(j, base)
+        for r in survivors[j::args.jobs]:
+            if time.monotonic() > end:
+                return
+            f = d / r["file"]
+            original = f.read_text()
+            try:
+                f.write_text(mutate((REPO / r["file"]).read_text(), r["index"]))
+                st, secs = run_tests(d, tests, 4 * clean + 30)
+            finally:
+                f.write_text(original)
+            out.append({**r, "status": st, "seconds": round(secs, 1), "tests": "wide"})
+            print(f"  {st:16s} {r['file']}:{r['line']} {r['what']}", flush=True)
+
+    with ThreadPoolExecutor(args.jobs) as pool:
+        list(pool.map(lane, range(args.jobs)))
+    shutil.rmtree(base, ignore_errors=True)
+    killed = sum(r["status"].startswith("killed") for r in out)
+    Path(args.out).write_text(json.dumps({"rechecked": len(out), "killed": killed,
+                                          "survived": len(out) - killed, "results": out},
+                                         indent=1) + "\n")
+    print(f"rechecked {len(out)}: {killed} killed by the wider tests, "
+          f"{len(out) - killed} still survive")
+    for r in out:
+        if r["status"] == "survived":
+            print(f"SURVIVED {r['file']}:{r['line']} {r['what']}")
     return 0
 
 
