@@ -1,0 +1,120 @@
+/* vbfmu native FMUs: the model-descriptor interface.
+ *
+ * Every native FMU is this runtime (vbfmu_fmi2.c, the unit kernels, the linear algebra)
+ * plus one generated file, model.c, which defines the constant `vbfmu_model`: the
+ * variable table and the unit data. Nothing in the runtime is specific to one FMU.
+ *
+ * Variables. `vars[i].vr == i` (value references are dense, 0..nvars-1, as pythonfmu
+ * numbers them). Each variable is stored in one of three arrays of the instance, chosen
+ * by its causality: parameters `par[npar]`, inputs `in[nin]`, outputs `out[nout]`; its
+ * `slot` is its index in that array. The slots follow the unit kind's role order below,
+ * which is the only thing the kernels know about the variables; names, value references
+ * and their order belong to the table. Booleans are stored as 0.0 / 1.0.
+ *
+ *   vehicle  par: phys[nphys] (the argument p of `matrices`), speed, x_ref0, gravity,
+ *                 <dof>_0[nv], <dof>_dot_0[nv]
+ *            in:  w[nc], wd[nc], der_w[nc], der_wd[nc], der2_w[nc], der2_wd[nc],
+ *                 impulse[nc]
+ *            out: x[nc], v[nc], F[nc], der_F[nc], <dof>[nv], <dof>_dot[nv]
+ *   bridge   par: L, rho, EI, zeta, convective
+ *            in:  x[nc], v[nc], F[nc], der_F[nc], der2_F[nc]
+ *            out: w[nc], wd[nc], der_w[nc], der_wd[nc], w_mid, q[n], qd[n]
+ *   road     par: none
+ *            in:  x[nc], v[nc], F[nc], der_F[nc], der2_F[nc]
+ *            out: w[nc], wd[nc], der_w[nc], der_wd[nc]
+ *
+ * Parameter bounds (checked in this order at fmi2ExitInitializationMode, after the
+ * finiteness of every Real parameter): bound b of VB_GT, VB_GE, VB_LT, VB_LE applies
+ * when bit b of `bound_mask` is set; a violation is logged as
+ * "parameter <name> = <value %g> <bound_text[b]>".
+ */
+#ifndef VBFMU_MODEL_H
+#define VBFMU_MODEL_H
+
+/* Only the fmi2 functions are exported, also when a tool compiles these sources without
+ * -fvisibility=hidden (fmpy's CMake build, for example). */
+#if defined(__GNUC__) && !defined(_WIN32) && !defined(__CYGWIN__)
+#pragma GCC visibility push(hidden)
+#define VBFMU_VISIBILITY_PUSHED 1
+#endif
+
+enum { VB_REAL = 0, VB_BOOLEAN = 1 };
+enum { VB_PARAMETER = 0, VB_INPUT = 1, VB_OUTPUT = 2 };
+enum { VB_FIXED = 0, VB_CONTINUOUS = 1 };
+enum { VB_GT = 0, VB_GE = 1, VB_LT = 2, VB_LE = 3 };
+enum { VB_UNIT_VEHICLE = 1, VB_UNIT_BRIDGE = 2, VB_UNIT_ROAD = 3 };
+
+typedef struct {
+    const char *name;
+    unsigned int vr;
+    int type;          /* VB_REAL, VB_BOOLEAN */
+    int causality;     /* VB_PARAMETER, VB_INPUT, VB_OUTPUT */
+    int variability;   /* VB_FIXED (parameters), VB_CONTINUOUS */
+    int slot;          /* index in par[], in[] or out[] (role order above) */
+    double start;      /* parameters and inputs */
+    unsigned int bound_mask;
+    double bound[4];
+    const char *bound_text[4];
+    int der_slot[2];   /* inputs: input slot written by fmi2SetRealInputDerivatives of
+                          order 1 and 2; -1 if the input has no such derivative */
+} vb_variable_t;
+
+/* Vehicle: internal matrices (tires excluded) and contact data as functions of the
+ * physical parameters p[nphys]. Row-major nv x nv matrices; per contact j its offset
+ * ahead of the reference point [m], tire stiffness k [N/m] and damping c [N s/m],
+ * preload [N]; gravity_load[nv] the generalized weight [N or N m], upward positive. */
+typedef void (*vb_vehicle_matrices_fn)(const double *p, double *M, double *C, double *K,
+                                       double *offset, double *k, double *c,
+                                       double *preload, double *gravity_load);
+
+typedef struct {
+    int nv, nc, nphys;
+    const int *contact_dof;            /* nc: DOF of contact j's tire, -1: none */
+    const char *const *contact_names;  /* nc: for messages */
+    vb_vehicle_matrices_fn matrices;
+} vb_vehicle_data_t;
+
+enum { VB_BASIS_CC_COSINE = 1, VB_BASIS_CC_EIGEN = 2, VB_BASIS_SS_SINE = 3 };
+
+typedef struct {
+    int n, nc, basis;
+    /* cosine basis only (its modal matrix is dense): the generalized eigenpairs of the
+     * normalized integrals (L = rho = EI = 1), lam_hat ascending, V_hat row-major n x n
+     * with V_hat^T M_hat V_hat = I; the kernel scales them by rho, EI and L. */
+    const double *lam_hat;
+    const double *V_hat;
+} vb_bridge_data_t;
+
+enum { VB_ROAD_FLAT = 0, VB_ROAD_SINE = 1, VB_ROAD_STEP = 2, VB_ROAD_RAMP = 3,
+       VB_ROAD_TABULATED = 4, VB_ROAD_ISO8608 = 5 };
+
+typedef struct {
+    int nc, profile;
+    /* sine: a = y0, b = Lr; step: a = height, b = x0, c = length;
+     * ramp: a = height, b = length, c = x0 */
+    double a, b, c;
+    /* tabulated and ISO 8608: C1 cubic Hermite through nn nodes xn, values rn, slopes sn */
+    int nn, uniform, periodic;
+    double h0;                 /* (xn[nn-1] - xn[0]) / (nn - 1), uniform index */
+    double x_start, length;    /* periodic: x -> x_start + mod(x - x_start, length) */
+    const double *xn, *rn, *sn;
+} vb_road_data_t;
+
+typedef struct {
+    const char *model_identifier;
+    const char *guid;
+    int kind;                       /* VB_UNIT_* */
+    unsigned int nvars;
+    const vb_variable_t *vars;      /* vars[vr] */
+    int npar, nin, nout;
+    const void *unit;               /* vb_vehicle_data_t, vb_bridge_data_t, vb_road_data_t */
+} vb_model_t;
+
+/* defined in the generated model.c */
+extern const vb_model_t vbfmu_model;
+
+#ifdef VBFMU_VISIBILITY_PUSHED
+#pragma GCC visibility pop
+#endif
+
+#endif
