@@ -308,3 +308,57 @@ def test_bridge_non_finite_input_is_discarded(bridge_folder):
         s.fmu.doStep(1e-3, 1e-3)
     finally:
         s.close()
+
+
+def test_set_real_input_derivatives_of_positions_and_forces(bridge_folder):
+    """x_j's rate is the input v_j; F_j's rates are der_F_j and der2_F_j."""
+    start = {"x_1": 2.0, "x_2": -2.5, "F_1": 1e4, "F_2": 2e4}
+    a = _native(bridge_folder, name="ida", start=start)
+    b = _native(bridge_folder, name="idb", start=start)
+    try:
+        a.set({"v_1": 12.0, "v_2": 12.0, "der_F_1": 3e3, "der2_F_1": -1e3, "der_F_2": 50.0})
+        b.fmu.setRealInputDerivatives([b.vr[x] for x in ("x_1", "x_2", "F_1", "F_1", "F_2")],
+                                      [1, 1, 1, 2, 1], [12.0, 12.0, 3e3, -1e3, 50.0])
+        names = ["w_1", "wd_2", "der_wd_1", "q2", "qd3", "v_1", "der2_F_1"]
+        for k in range(100):
+            a.fmu.doStep(k * 1e-3, 1e-3)
+            b.fmu.doStep(k * 1e-3, 1e-3)
+            assert np.array_equal(a.get(names), b.get(names))
+        with pytest.raises(FMICallException):
+            b.fmu.setRealInputDerivatives([b.vr["x_1"]], [2], [1.0])
+        assert any("x_1 has no derivative of order 2" in m[2] for m in b.messages)
+    finally:
+        a.close()
+        b.close()
+
+
+def test_native_bridge_shares_two_defects_of_the_pythonfmu_bridge(bridge_folder):
+    """Reported, not fixed (the physics must stay the pythonfmu FMU's): (1) clamped-clamped
+    eigen basis, a contact more than ~709 / beta_n before the span: exp overflows in the
+    modal-force rows before the off-span mask multiplies them by 0, the state becomes
+    NaN and doStep still returns OK; (2) two contacts entering (or leaving) the span at
+    the same instant inside a step: a zero-length substep, ZeroDivisionError, fmi2Discard.
+    The native bridge does the same (in (1) only the overflowing modes are NaN, the
+    pythonfmu FMU's dense modal map spreads NaN to all); fix both sides together."""
+    from fmpy.fmi2 import fmi2Discard, fmi2OK
+
+    cases = [((50, "clamped-clamped", "eigen"), {"x_1": 10.0, "x_2": -150.0, "v_1": 10.0,
+                                                 "v_2": 10.0, "F_1": 1e4, "F_2": 1e4}),
+             ((3, "simply-supported", "sine"), {"x_1": -0.005, "x_2": -0.005, "v_1": 10.0,
+                                               "v_2": 10.0, "F_1": 1e4})]
+    results = []
+    for (n, support, basis), start in cases:
+        pair = Pair(fmu_pair(bridge_structure_of(n, support, basis), bridge_folder),
+                    start | {"L": 30.0, "rho": 2000.0, "EI": 5e9}, name=f"defect{n}")
+        try:
+            s1, s2 = raw(pair.py, "fmi2DoStep", 0.0, 1e-3, 1), raw(pair.na, "fmi2DoStep", 0.0,
+                                                                   1e-3, 1)
+            a, b = pair.get()
+            iw = [pair.outputs.index("w_1"), pair.outputs.index("w_mid")]
+            results.append((s1, s2, np.isnan(a[iw]).all(), np.isnan(b[iw]).all(),
+                            pair.na.messages[-1][2] if pair.na.messages else ""))
+        finally:
+            pair.close()
+    (s1, s2, nan_py, nan_na, _), (t1, t2, _, _, words) = results
+    assert s1 == s2 == fmi2OK and nan_py and nan_na
+    assert t1 == t2 == fmi2Discard and words.endswith("failed: float division by zero")

@@ -290,3 +290,21 @@ def test_c_host_is_clean_under_valgrind(seed_native, host_exe, tmp_path):
     cycles = _cycles(res.stdout)
     assert len(cycles) == 10 and all(c == cycles[0] for c in cycles)
     assert "ERROR SUMMARY" not in res.stderr or "0 errors" in res.stderr
+
+
+@pytest.mark.skipif(shutil.which("x86_64-w64-mingw32-gcc") is None,
+                    reason="MinGW-w64 cross compiler not installed")
+def test_win64_binary_exports_fmi2_and_imports_only_system_dlls(tmp_path):
+    from vbfmu.fmu.native import ensure_native_vehicle_fmu
+    from vbfmu.fmu.native.generate import WIN_SYSTEM_DLLS, dll_imports
+
+    fmu = ensure_native_vehicle_fmu(seed_scenario(), tmp_path, win64=True)
+    d = _unzip(fmu, tmp_path / "w")
+    dll = d / "binaries" / "win64" / "vbfmu_vehicle_rigid_2dof.dll"
+    imports = dll_imports(dll)
+    assert imports and all(WIN_SYSTEM_DLLS.match(x) for x in imports), imports
+    objdump = shutil.which("x86_64-w64-mingw32-objdump")
+    table = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True).stdout
+    names = table.split("[Ordinal/Name Pointer] Table", 1)[1].split("\n\n", 1)[0].split()
+    exported = [x for x in names if x.startswith("fmi2")]
+    assert len(exported) == 44 and all(not x.startswith("vb_") for x in names)

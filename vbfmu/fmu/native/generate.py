@@ -774,7 +774,7 @@ def exported_symbols(so: Path) -> list[str]:
 
 
 MINGW_COMPILE = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror")
-MINGW_LINK = ("-shared", "-static-libgcc")
+MINGW_LINK = ("-shared", "-static-libgcc", "-s")
 
 
 def compile_win64(src: Path, model_identifier: str, out_dir: Path) -> Path:

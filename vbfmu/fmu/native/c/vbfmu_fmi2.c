@@ -722,8 +722,8 @@ fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byt
     if (state_check(S, "fmi2SerializeFMUstate", (const unsigned char *)FMUstate, state_size(S)))
         return fmi2Error;
     if (!serializedState || size < state_size(S))
-        return error(S, "fmi2SerializeFMUstate: buffer of %zu bytes, %zu needed", size,
-                     state_size(S));
+        return error(S, "fmi2SerializeFMUstate: buffer of %lu bytes, %lu needed",
+                     (unsigned long)size, (unsigned long)state_size(S));
     memcpy(serializedState, FMUstate, state_size(S));
     return fmi2OK;
 }
