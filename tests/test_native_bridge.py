@@ -159,6 +159,20 @@ def test_native_bridge_against_the_closed_form_under_a_constant_force(bridge_fol
         s.close()
     ex = _exact_static(n, support, basis, L, rho, EI, x1, F, times)
     got = np.array(got)
+    py = Slave(fmu_pair(st, bridge_folder)[0], f"cfpy{n}{basis}",
+               {"L": L, "rho": rho, "EI": EI, "x_1": x1, "x_2": -5.0, "F_1": F})
+    try:   # the pythonfmu FMU, for the record
+        rec = []
+        for k in range(300):
+            py.fmu.doStep(k * 1e-3, 1e-3)
+            if k % 30 == 29:
+                rec.append(py.get(names))
+    finally:
+        py.close()
+    rec = np.array(rec)
+    print(f"\nconstant force {support}/{basis} n={n}: w_mid error native "
+          f"{np.abs(got[:, -1] - ex[:, -1]).max() / np.abs(ex[:, -1]).max():.1e}, pythonfmu "
+          f"{np.abs(rec[:, -1] - ex[:, -1]).max() / np.abs(ex[:, -1]).max():.1e}")
     err_w = np.abs(got[:, -1] - ex[:, -1]).max() / np.abs(ex[:, -1]).max()
     err_q = np.abs(got[:, :-1] - ex[:, :-1]).max() / np.abs(ex[:, :-1]).max()
     assert err_w <= (1e-13 if n == 3 else 1e-10), err_w

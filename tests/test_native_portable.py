@@ -138,12 +138,19 @@ def test_rebuild_from_the_fmu_sources_with_fmpy_gives_the_same_results(seed_nati
 
 
 def test_fmpy_simulate_fmu_runs_the_native_car(seed_native):
-    from fmpy import simulate_fmu
+    """fmpy.simulate_fmu in a fresh interpreter (its logger proxy is process-global and
+    would outlive its callback in this one)."""
+    import sys
 
-    res = simulate_fmu(str(seed_native[1]["vehicle"]), stop_time=0.5, output_interval=1e-3,
-                       output=["y1", "F_1"])
-    assert res["time"][-1] == pytest.approx(0.5)
-    assert np.isfinite(res["y1"]).all() and abs(res["y1"][0] - 0.02) < 1e-12
+    code = ("import sys, numpy as np; from fmpy import simulate_fmu; "
+            "r = simulate_fmu(sys.argv[1], stop_time=0.5, output_interval=1e-3, "
+            "output=['y1', 'F_1']); "
+            "print(r['time'][-1], r['y1'][0], bool(np.isfinite(r['y1']).all()))")
+    res = subprocess.run([sys.executable, "-c", code, str(seed_native[1]["vehicle"])],
+                         capture_output=True, text=True, timeout=120, check=True)
+    t_end, y0, finite = res.stdout.split()
+    assert float(t_end) == pytest.approx(0.5) and abs(float(y0) - 0.02) < 1e-12
+    assert finite == "True"
 
 
 # ---------------------------------------------------------------------------------------
@@ -251,9 +258,26 @@ def _cycles(stdout: str):
             if line.startswith("cycle ")]
 
 
+_MASTER = """
+import sys, numpy as np
+sys.path.insert(0, sys.argv[3])
+from fmu_helpers import seed_scenario
+from vbfmu.cosim import run_cosim
+r = run_cosim(seed_scenario(), fmus={"vehicle": sys.argv[1], "bridge": sys.argv[2]})
+print(r.status, repr(float(r.time[-1])), " ".join(repr(float(x)) for x in r.time[-3:]))
+t, y1 = r.time, r.channels["vehicle.y1"]
+i = int(np.argmin(np.abs(t - float(sys.argv[4]))))
+print(repr(float(t[i])), repr(float(y1[i])), repr(float(np.abs(y1).max())))
+"""
+
+
 def test_c_host_runs_the_seed_crossing_like_fmpy_and_the_master(seed_native, host_exe,
                                                                tmp_path):
-    from vbfmu.cosim import run_cosim
+    """The host against the same algorithm through fmpy (bit for bit) and against
+    vbfmu's master on the same FMUs (in a subprocess: fmpy's logger proxy is one global
+    pointer, re-set by every master slave, so a master run here would leave this
+    session's callbacks pointing at a freed logger)."""
+    import sys
 
     sc, fmus = seed_native
     plan = _plan(sc, fmus, tmp_path, SEED_STEPS, 1500, 3)
@@ -265,11 +289,14 @@ def test_c_host_runs_the_seed_crossing_like_fmpy_and_the_master(seed_native, hos
     assert short[0] == short[1]                    # instances leave nothing behind
     assert short[0] == pytest.approx(_python_host(sc, fmus, 1500), rel=0, abs=0)
     # the whole crossing against vbfmu's master on the same native FMUs
-    r = run_cosim(sc, fmus={"vehicle": fmus["vehicle"], "bridge": fmus["bridge"]})
-    y1 = r.channels["vehicle.y1"]
-    i = int(np.argmin(np.abs(r.time - full[0])))
-    assert r.time[i] == pytest.approx(full[0], abs=1e-9)
-    rel = abs(y1[i] - full[1]) / np.abs(y1).max()
+    out = subprocess.run([sys.executable, "-c", _MASTER, str(fmus["vehicle"]),
+                          str(fmus["bridge"]), str(REPO / "tests"), repr(full[0])],
+                         capture_output=True, text=True, timeout=600, check=True,
+                         cwd=REPO).stdout.splitlines()
+    assert out[0].startswith("success")
+    t, y1, peak = (float(x) for x in out[1].split())
+    assert t == pytest.approx(full[0], abs=1e-9)
+    rel = abs(y1 - full[1]) / peak
     print(f"\nC host vs vbfmu master, y1 at the end of the crossing: {rel:.1e} of its peak")
     assert rel <= 1e-9
 

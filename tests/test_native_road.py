@@ -63,6 +63,7 @@ def test_native_road_agrees_with_pythonfmu(road_folder, profile):
     finally:
         pair.close()
     d = peak_relative(np.array(A), np.array(B))
+    print(f"\nroad {profile}: max {d.max():.1e} over {len(A)} steps")
     assert d.max() <= 1e-12, dict(zip(pair.outputs, d, strict=True))
 
 

@@ -92,6 +92,7 @@ def test_native_vehicle_agrees_with_pythonfmu_step_by_step(vehicle_pairs, vtype,
         pair.close()
     d = peak_relative(A, B)
     worst = pair.outputs[int(np.argmax(d))]
+    print(f"\n{vtype} seed {seed}: max {d.max():.1e} ({worst}), {len(A)} steps")
     assert d.max() <= 1e-12, f"{worst}: {d.max():.2e}"
 
 
