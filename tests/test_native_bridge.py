@@ -346,6 +346,7 @@ def test_set_real_input_derivatives_of_positions_and_forces(bridge_folder):
         b.close()
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")   # the pythonfmu FMU's overflow
 def test_native_bridge_shares_two_defects_of_the_pythonfmu_bridge(bridge_folder):
     """Reported, not fixed (the physics must stay the pythonfmu FMU's): (1) clamped-clamped
     eigen basis, a contact more than ~709 / beta_n before the span: exp overflows in the
