@@ -20,10 +20,11 @@ from vbfmu.analysis.comfort import (
     wk_response,
     write_comfort_outputs,
 )
+from vbfmu.physics.coupled import CoupledModel
 from vbfmu.physics.road import SineRoad
-from vbfmu.physics.vehicles_extra import sprung_mass
 from vbfmu.results import SimulationResult
 from vbfmu.scenario import Scenario
+from vbfmu.vehicles import build_vehicle
 
 # ISO 2631-1 Table 3, Wk x 1000, nominal band centres 0.5 ... 80 Hz
 TABLE3_WK = [418, 459, 477, 482, 484, 494, 531, 631, 804, 967, 1039, 1054, 1036, 988, 902,
@@ -80,13 +81,9 @@ def test_time_and_psd_routes_agree_on_random_vibration():
 # --- body acceleration from a vehicle result ------------------------------------------
 
 
-class _Exp:
-    name = "synthetic"
-
-
 def _sprung_mass_on_sine(t, m=400.0, k=1.6e5, c=2.0e3, v=20.0, y0=0.01, Lr=2.0):
     """Closed-form steady state of a sprung mass on r = y0 sin(x / Lr) at speed v."""
-    veh = sprung_mass(m, k, c)
+    veh = build_vehicle("sprung_mass", m=m, k=k, c=c)
     w = v / Lr
     H = (k + 1j * c * w) / (k - m * w**2 + 1j * c * w)  # z / r
     z = np.imag(H * y0 * np.exp(1j * w * t))
@@ -95,8 +92,8 @@ def _sprung_mass_on_sine(t, m=400.0, k=1.6e5, c=2.0e3, v=20.0, y0=0.01, Lr=2.0):
     x = v * t
     r, rd = road.motion(x, v)
     F = -k * (z - r) - c * (zd - rd)  # contact force, compression +, no gravity
-    sc = Scenario(exp=_Exp(), vehicle=veh, bridge=None, speed=v, x_ref0=0.0, t_start=0.0,
-                  t_end=float(t[-1]), t_out=t, impulse=None, road=road)
+    sc = Scenario(name="synthetic", model=CoupledModel(veh, None, v, 0.0, road=road),
+                  t_start=0.0, t_end=float(t[-1]), t_out=t)
     res = SimulationResult(t, {"vehicle.z": z, "vehicle.z_dot": zd, "contact.wheel.x": x,
                                "contact.wheel.w": r, "contact.wheel.F": F}, solver="exact")
     return sc, res, -(w**2) * z, w**2 * abs(H) * y0

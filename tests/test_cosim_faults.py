@@ -8,7 +8,8 @@ import pytest
 
 from vbfmu.config import load_experiment
 from vbfmu.cosim import FmuSlave, MasterSettings, live_slaves, run_cosim
-from vbfmu.cosim.master import ground_leave_times
+from vbfmu.cosim.faults import FailingSlave
+from vbfmu.cosim.grid import ground_leave_times
 from vbfmu.cosim.overrides import with_overrides
 from vbfmu.errors import FmuCallError
 from vbfmu.physics.road import FlatRoad
@@ -56,11 +57,9 @@ def test_dostep_failure_gives_a_partial_result(role, status):
     sc = scenario()
 
     def inject(r, slave):
-        if r == role:
-            slave.fail_at, slave.fail_status = 0.4, status
-        return slave
+        return FailingSlave(slave, 0.4, status) if r == role else slave
 
-    res = run_cosim(sc, fake=True, wrap=inject)
+    res = run_cosim(sc, backend="inprocess", wrap=inject)
     assert res.status == "partial" and not res.success
     assert "fmi2DoStep" in res.message and status in res.message
     assert "t = 0.4" in res.message or "t = 0.39" in res.message
@@ -75,10 +74,10 @@ class _Flat(FlatRoad):
 
 def test_contact_leaving_the_ground():
     sc = scenario(bridge=None)
-    sc.road = _Flat()
+    sc.model.road = _Flat()
     leaves = ground_leave_times(sc)
     assert leaves[0][1] == 1 and leaves[0][0] == pytest.approx((20.0 - 4.5) / 18.0)
-    res = run_cosim(sc, fake=True, settings=MasterSettings(step=1e-3))
+    res = run_cosim(sc, backend="inprocess", settings=MasterSettings(step=1e-3))
     assert res.status == "partial"
     assert "'front' leaves the ground at x = 20 m" in res.message
     assert "no bridge or road beyond it" in res.message
@@ -87,33 +86,58 @@ def test_contact_leaving_the_ground():
 
 def test_road_joined_to_a_bridge_is_one_ground():
     sc = scenario()
-    sc.road = _Flat()
+    sc.model.road = _Flat()
     assert ground_leave_times(sc) == []  # [-10, 20] and the span [0, 400] overlap
 
 
-def test_ctrl_c_stops_cleanly_with_a_partial_result():
+class Interrupting:
+    """Delegates to the slave; sends ``sig`` to this process once t passes 0.3 s."""
+
+    def __init__(self, inner, sig):
+        self.inner, self.sig, self.sent = inner, sig, False
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def doStep(self, t, h):
+        self.inner.doStep(t, h)
+        if t > 0.3 and not self.sent:
+            self.sent = True
+            os.kill(os.getpid(), self.sig)
+
+
+@pytest.fixture
+def default_handlers():
+    """The run starts with Python's default SIGINT handler and SIGTERM's default (as in a
+    terminal), whatever the test runner had; restored after."""
+    old = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    for s, h in old.items():
+        signal.signal(s, h)
+
+
+@pytest.mark.parametrize("sig, how", [(signal.SIGINT, "by the user"),
+                                      (signal.SIGTERM, "by SIGTERM")])
+def test_a_signal_stops_cleanly_with_a_partial_result(default_handlers, sig, how):
     sc = scenario()
-
-    class Interrupting:
-        """Delegates to the slave; sends SIGINT to this process once t passes 0.3 s."""
-
-        def __init__(self, inner):
-            self.inner, self.sent = inner, False
-
-        def __getattr__(self, name):
-            return getattr(self.inner, name)
-
-        def doStep(self, t, h):
-            self.inner.doStep(t, h)
-            if t > 0.3 and not self.sent:
-                self.sent = True
-                os.kill(os.getpid(), signal.SIGINT)
-
-    res = run_cosim(sc, fake=True, wrap=lambda r, s: Interrupting(s) if r == "vehicle" else s)
+    before = signal.getsignal(sig)
+    res = run_cosim(sc, backend="inprocess",
+                    wrap=lambda r, s: Interrupting(s, sig) if r == "vehicle" else s)
     assert res.status == "partial"
-    assert "interrupted" in res.message
+    assert f"interrupted {how}" in res.message
     assert 0.3 <= res.time[-1] < 0.35
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(sig) is before  # the handler the run found
+
+
+def test_an_ignored_sigint_stays_ignored(default_handlers):
+    """A background job ignores SIGINT: the run must not start catching it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    res = run_cosim(scenario(), backend="inprocess",
+                    wrap=lambda r, s: Interrupting(s, signal.SIGINT) if r == "vehicle" else s)
+    assert res.success and res.time[-1] == 1.0
+    assert signal.getsignal(signal.SIGINT) is signal.SIG_IGN
 
 
 def test_bad_master_settings():
@@ -121,6 +145,10 @@ def test_bad_master_settings():
 
     sc = scenario()
     with pytest.raises(ConfigError, match="master.step"):
-        run_cosim(sc, fake=True, settings=MasterSettings(step=2.0))
-    with pytest.raises(ConfigError, match="master.algorithm"):
-        run_cosim(sc, fake=True, settings=MasterSettings(algorithm="newton"))
+        run_cosim(sc, backend="inprocess", settings=MasterSettings(step=2.0))
+    # the settings check themselves, before any run
+    with pytest.raises(ValueError, match="unknown master algorithm 'newton'; allowed: "
+                                         "gauss-seidel, iterative, jacobi"):
+        MasterSettings(algorithm="newton")
+    with pytest.raises(ValueError, match="greater than 0"):
+        MasterSettings(step=-1e-3)

@@ -1,8 +1,10 @@
-"""The master on pure-Python slaves, against the monolithic solver (a second method).
+"""The master on the shipped FMU models driven in process, against the monolithic solver
+(a second method).
 
-The fake slaves (vbfmu.cosim.fakes) follow the FMU variable contract with an exact LTI step
-for the car and RK4 substeps for the bridge, so what these tests measure is the coupling
-error of the master: its accuracy, its order of convergence, its handling of events.
+The in-process slaves (vbfmu.cosim.inprocess) run exactly the code of the FMUs (an exact
+LTI step for the car, exact modal steps for the bridge) without FMU packaging, so what
+these tests measure is the coupling error of the master: its accuracy, its order of
+convergence, its handling of events.
 """
 
 import numpy as np
@@ -45,7 +47,7 @@ def short_seed():
 
 
 def run(sc, **kw):
-    return run_cosim(sc, fake=True, settings=MasterSettings(**kw))
+    return run_cosim(sc, backend="inprocess", settings=MasterSettings(**kw))
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
@@ -88,26 +90,27 @@ def test_iterative_converges_and_is_not_worse(short_impulse):
 
 
 def test_without_the_impulse_reset_extrapolation_is_wrong(short_impulse, monkeypatch):
-    """Extrapolating the pre-impulse contact force across the jump costs accuracy: the
-    reset is what keeps the step after the impulse right."""
+    """A second-order input polynomial through samples on both sides of the impulse (the
+    rate's change across the jump taken for curvature) costs accuracy: the reset of the
+    input histories is what keeps the steps after the impulse right."""
     from vbfmu.cosim.coupling import Coupling
 
     sc, ref = short_impulse
-    good = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
+    good = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=2), ref)
     original = Coupling.reset
 
-    def keep_history(self, t, vehicle_valid=True):
+    def keep_history(self, t):
         if t == sc.t_start:  # the initial samples, but no restart at the impulse
-            original(self, t, vehicle_valid)
+            original(self, t)
 
     monkeypatch.setattr(Coupling, "reset", keep_history)
-    from vbfmu.cosim import algorithms
-
-    monkeypatch.setattr(algorithms.Jacobi, "_step_impl",
-                        lambda self, t, t1, imp: algorithms.Jacobi._plain(self, t, t1, imp))
-    bad = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
+    bad = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=2), ref)
+    # first order uses the newest sample alone, which is the one just after the impulse
+    first = errors(run(sc, algorithm="jacobi", step=1e-3, extrapolation=1), ref)
     monkeypatch.setattr(Coupling, "reset", original)
-    assert np.all(bad > 10 * good), (bad, good)
+    assert np.array_equal(first, errors(run(sc, algorithm="jacobi", step=1e-3,
+                                             extrapolation=1), ref))
+    assert np.all(bad > 5 * good), (bad, good)  # measured 6.3x, 7.0x, 7.3x
 
 
 def test_unstable_step_is_detected_with_a_suggestion():

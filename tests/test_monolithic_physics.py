@@ -8,7 +8,7 @@ from scipy.linalg import expm
 from vbfmu.channels import make_channels
 from vbfmu.config.loader import validate_experiment
 from vbfmu.monolithic import integrate, solve_monolithic
-from vbfmu.physics.coupled import CoupledModel, ModalSystem
+from vbfmu.physics.coupled import ModalSystem
 from vbfmu.scenario import build_scenario
 
 CAR = dict(type="rigid_2dof", m=2000.0, I=1500.0, a=3.0, k1=4.0e5, k2=4.5e5, c1=0.0, c2=0.0,
@@ -40,7 +40,7 @@ def _energy_terms(sc, tr, mask_t=None):
     objects (not from the solver's right-hand side). ``mask_t``: decide which contacts are
     on the span at that time instead of at each sample (for one stretch between events)."""
     br, veh = sc.bridge, sc.vehicle
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     t, q, qd, u, ud = tr.t, tr.q, tr.qd, tr.u, tr.ud
     E = 0.5 * np.einsum("ti,ij,tj->t", qd, br.M, qd) + 0.5 * np.einsum("ti,ij,tj->t", q, br.K, q)
     E += 0.5 * np.einsum("ti,ij,tj->t", ud, veh.M, ud) + 0.5 * np.einsum("ti,ij,tj->t", u, veh.K, u)
@@ -105,13 +105,18 @@ def test_entering_and_leaving_the_span():
     # stretch by stretch, each with the contacts on the span in that stretch
     W = np.zeros_like(tr.t)
     bounds = [0.0, *sc.events, sc.t_end]
+    kind = sc.out_event
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
-        sel = (tr.t >= a - 1e-12) & (tr.t <= b + 1e-12)
+        # the stretch's samples: from the one just after the event at a to the one just
+        # before the event at b
+        at_a, at_b = np.abs(tr.t - a) <= 1e-12, np.abs(tr.t - b) <= 1e-12
+        sel = ((tr.t > a) & (tr.t < b)) | (at_a & (kind != -1)) | (at_b & (kind == -1)) \
+            | (at_b & (b == sc.t_end))
         _, P, _ = _energy_terms(sc, type(tr)(tr.t[sel], tr.q[sel], tr.qd[sel], tr.u[sel],
                                              tr.ud[sel], "", ""), mask_t=0.5 * (a + b))
         Wk = _cumulative(tr.t[sel], P)
         i0 = int(np.flatnonzero(sel)[0])
-        W[sel] = W[i0] + Wk
+        W[sel] = W[i0 - 1 if i0 else 0] + Wk  # continued from the sample just before a
     scale = np.max(np.abs(E - E[0])) + np.max(np.abs(W))
     np.testing.assert_allclose(E - E[0], W, rtol=0, atol=2e-7 * scale)
     r = make_channels(sc, tr.t, tr.q, tr.qd, tr.u, tr.ud)
@@ -264,17 +269,21 @@ def test_impulse_velocity_jump_is_rigid_body_momentum():
     sc0 = scenario(**base)
     assert sc1.events == [t_imp]
     r1, r0 = solve_monolithic(sc1), solve_monolithic(sc0)
-    i = int(np.argmin(np.abs(r1.time - t_imp)))
-    assert r1.time[i] == pytest.approx(t_imp, abs=1e-12)
+    # the result holds the samples just before (-1) and just after the impulse at t_imp
+    i = int(np.flatnonzero(r1.event == -1)[0])
+    assert r1.time[i] == r1.time[i + 1] == pytest.approx(t_imp, abs=1e-12)
     m, I, a = CAR["m"], CAR["I"], CAR["a"]
     dyc, dth = I0 / m, I0 * (a / 2) / I  # heave momentum and moment about the centre
     expect = {"y1_dot": dyc - a / 2 * dth, "y2_dot": dyc + a / 2 * dth}
+    g = r1.on_grid()
     for ch, dv in expect.items():
-        jump = r1[f"vehicle.{ch}"] - r0[f"vehicle.{ch}"]
-        assert jump[i] == pytest.approx(dv, rel=1e-9)  # state after the impulse at t_imp
-        np.testing.assert_allclose(jump[:i], 0.0, atol=1e-12)
+        v = r1[f"vehicle.{ch}"]
+        assert v[i + 1] - v[i] == pytest.approx(dv, rel=1e-9)
+        before = g.time < t_imp  # nothing of the impulse before it
+        np.testing.assert_allclose(g[f"vehicle.{ch}"][before], r0[f"vehicle.{ch}"][before],
+                                   rtol=0, atol=1e-12)
     for ch in ("vehicle.y1", "vehicle.y2", "bridge.w_mid"):  # displacements continuous
-        assert abs(r1[ch][i] - r0[ch][i]) < 1e-12
+        assert abs(r1[ch][i + 1] - r1[ch][i]) < 1e-12
 
 
 # ---------------------------------------------------------------------------------------
@@ -298,7 +307,7 @@ def test_modal_rhs_matches_dense_assembly(opts, t):
     opts["bridge"] = dict(opts["bridge"], damping_ratio=0.03)
     opts["vehicle"] = dict(opts.get("vehicle", {}), c1=1000.0)
     sc = scenario(time={"t_end": 3.5}, **opts)
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     ms = ModalSystem(model)
     rng = np.random.default_rng(7)
     n, nv = model.n, model.nv
@@ -322,7 +331,7 @@ def test_modal_rhs_matches_dense_assembly(opts, t):
 @pytest.mark.parametrize("t", [0.2, 2.95])
 def test_jacobian_matches_finite_differences(opts, t):
     sc = scenario(time={"t_end": 3.5}, vehicle=dict(c1=1000.0, c2=700.0), **opts)
-    model = CoupledModel.from_scenario(sc)
+    model = sc.model
     ms = ModalSystem(model)
     on = (model.positions(t) >= 0) & (model.positions(t) <= sc.bridge.params.L)
     f, jac = ms.rhs_factory(on), ms.jacobian_factory(on)

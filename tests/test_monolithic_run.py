@@ -50,8 +50,8 @@ def test_run_monolithic_writes_results_summary_and_plots(tmp_path, capsys):
         assert (out / f).is_file(), f
     header = (out / "results.csv").read_text().splitlines()[0].split(",")
     sc = build_scenario(load_experiment(exp))
-    assert header == ["time", *channel_names(sc)]
-    assert header[1:5] == ["vehicle.y1", "vehicle.y2", "vehicle.y1_dot", "vehicle.y2_dot"]
+    assert header == ["time", "event", *channel_names(sc)]
+    assert header[2:6] == ["vehicle.y1", "vehicle.y2", "vehicle.y1_dot", "vehicle.y2_dot"]
     s = json.loads((out / "summary.json").read_text())
     assert s["solver"] == "monolithic" and s["status"] == "success"
     assert s["counters"]["nfev"] > 0 and s["counters"]["steps"] > 0
@@ -106,7 +106,7 @@ def test_failed_run_is_marked_and_gets_no_plots(tmp_path, monkeypatch, capsys):
     exp = _write(tmp_path, _with(solver="monolithic"))
     sc = build_scenario(load_experiment(exp))
 
-    def broken(scenario, **kw):
+    def broken(scenario, settings=None, **kw):
         t = scenario.t_out[:5]
         nv, n = scenario.vehicle.nv, scenario.bridge.n
         ch = make_channels(scenario, t, np.zeros((5, n)), np.zeros((5, n)),
@@ -177,13 +177,13 @@ def test_numerical_failure_is_a_status_not_an_exception(tmp_path, monkeypatch, m
 
 
 def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
-    """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with its pure-Python fake
-    slaves, no FMU build) and writes the same columns as the monolithic run."""
+    """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with the FMU models in
+    process, no FMU build) and writes the same columns as the monolithic run."""
     import vbfmu.cosim as cosim
 
     real = cosim.run_cosim
-    monkeypatch.setattr(cosim, "run_cosim", lambda sc, progress=None: real(sc, progress=False,
-                                                                          fake=True))
+    monkeypatch.setattr(cosim, "run_cosim", lambda sc, settings=None, progress=None: real(
+        sc, settings, progress=False, backend="inprocess"))
     exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
     assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
     assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),

@@ -30,10 +30,6 @@ WK_PARAMETERS = {
     "K": 1.0,
 }
 
-#: the vehicle DOF whose acceleration is the "body acceleration", per vehicle type
-BODY_DOF = {"quarter_car": "zs", "sprung_mass": "z", "halfcar_5dof": "xb"}
-
-
 def wk_response(f, band_limiting: bool = True) -> np.ndarray:
     """Complex frequency response of the ISO 2631-1 Wk weighting at ``f`` [Hz].
 
@@ -166,16 +162,19 @@ def vehicle_accelerations(result, scenario) -> np.ndarray:
             F = F - veh.static_weights()
         rhs = F @ veh.contact_selector() - ud @ veh.C.T - u @ veh.K.T
         return np.linalg.solve(veh.M, rhs.T).T
+    if np.any(result.event != 0):
+        raise ValueError("differentiating velocities needs the grid samples alone: pass "
+                         "result.on_grid()")
     ud = np.column_stack([result[f"vehicle.{d}_dot"] for d in veh.dofs])
     return np.gradient(ud, result.time, axis=0)
 
 
 def body_dof(scenario, dof: str | None = None) -> str:
-    """The DOF whose acceleration is reported: ``dof`` if given, else the vehicle type's
-    body DOF (:data:`BODY_DOF`), else the last DOF."""
+    """The DOF whose acceleration is reported: ``dof`` if given, else the vehicle's body
+    DOF (its registry entry's ``body_dof``; the last DOF when the entry names none)."""
     veh = scenario.vehicle
     if dof is None:
-        dof = BODY_DOF.get(veh.name, veh.dofs[-1] if veh.dofs else None)
+        dof = veh.body_dof
     if dof not in veh.dofs:
         raise ValueError(f"no vehicle DOF {dof!r}; allowed: {list(veh.dofs)}")
     return dof
@@ -226,6 +225,7 @@ def comfort_summary(result, scenario, dof: str | None = None,
 
 
 def _body_signal(result, scenario, dof, t_skip):
+    result = result.on_grid()  # uniform samples (the event samples dropped)
     i = scenario.vehicle.dofs.index(dof)
     acc = vehicle_accelerations(result, scenario)[:, i]
     t = result.time
@@ -271,11 +271,9 @@ def plot_comfort_psd(result, scenario, path, dof: str | None = None,
 
     Returns the path written.
     """
-    import matplotlib
+    from ..plots._pyplot import pyplot
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     dof = body_dof(scenario, dof)
     t, a = _body_signal(result, scenario, dof, t_skip)
     fs = 1.0 / float(np.mean(np.diff(t)))

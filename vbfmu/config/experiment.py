@@ -7,12 +7,17 @@ Sections that a command does not use are ignored by it, but still validated.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Annotated, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, create_model, model_validator
 
-from .bridge import (
-    BridgeConfig,
+from ..cosim.settings import MasterSettings
+from ..fmu.settings import FmuSettings
+from ..monolithic.settings import MethodName, MonolithicSettings
+from .bridge import BridgeConfig
+from .common import Finite, NonNegative, Positive, Strict
+from .roads import (
     CsvRoadConfig,
     FlatRoadConfig,
     ISO8608RoadConfig,
@@ -20,8 +25,7 @@ from .bridge import (
     SineRoadConfig,
     StepRoadConfig,
 )
-from .common import Finite, NonNegative, Positive, Strict
-from .vehicles import VehicleConfig
+from .vehicles import VehicleBase, vehicle_union
 
 RoadConfig = Annotated[
     SineRoadConfig | FlatRoadConfig | StepRoadConfig | RampRoadConfig | CsvRoadConfig
@@ -99,7 +103,7 @@ class SweepConfig(Strict):
                                         "in fundamental periods 1/f1 of the bridge [-]")
     points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
                                    "shortest natural period (bridge model, vehicle)")
-    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "LSODA"
+    method: MethodName = Field("LSODA", description="integration method (as monolithic.method)")
     rtol: Positive = Field(1e-8, lt=1.0)
     atol: Positive = Field(1e-12)
 
@@ -144,25 +148,6 @@ class TimeConfig(Strict):
     output_dt: Positive = Field(0.01, description="output grid step [s]")
 
 
-class MonolithicConfig(Strict):
-    method: Literal["DOP853", "RK45", "Radau", "LSODA"] = "DOP853"
-    rtol: Positive = Field(1e-9, lt=1.0)
-    atol: Positive = Field(1e-12)
-
-
-class MasterConfig(Strict):
-    """Co-simulation master settings (see vbfmu.cosim)."""
-
-    algorithm: Literal["gauss-seidel", "jacobi", "iterative"] = Field(
-        "gauss-seidel", description="coupling algorithm (vbfmu.cosim.ALGORITHMS)")
-    step: Positive = Field(1e-3, description="communication step h [s]")
-    extrapolation: int = Field(1, ge=0, le=2, description="input extrapolation order")
-    iterations: int = Field(3, ge=1, le=100, description="max iterations (iterative scheme)")
-    iteration_tol: Positive = Field(1e-10, description="relative fixed-point tolerance")
-    use_rates: bool = Field(True, description="extrapolate with the rates the FMUs output "
-                            "(false: finite differences of past outputs)")
-
-
 class CompareConfig(Strict):
     """Tolerances for ``vbfmu compare``: max abs error relative to the channel's peak.
 
@@ -174,11 +159,16 @@ class CompareConfig(Strict):
 
 
 class Experiment(Strict):
-    """A whole experiment file."""
+    """A whole experiment file.
+
+    ``vehicle`` is one of the registered vehicle types' schema classes (a subclass of
+    :class:`~vbfmu.config.vehicles.VehicleBase`): validate with :func:`experiment_model`,
+    which plugs in the union of the types registered now.
+    """
 
     name: str | None = None
     description: str = ""
-    vehicle: VehicleConfig
+    vehicle: VehicleBase
     bridge: BridgeConfig | None = None
     road: RoadConfig | None = None
     options: OptionsConfig = OptionsConfig()
@@ -187,10 +177,24 @@ class Experiment(Strict):
     frequency_response: FrequencyResponseConfig | None = None
     sweep: SweepConfig | None = None
     solver: Literal["cosim", "monolithic"] = "cosim"
-    monolithic: MonolithicConfig = MonolithicConfig()
-    master: MasterConfig = MasterConfig()
+    monolithic: MonolithicSettings = Field(default_factory=MonolithicSettings,
+                                           description="monolithic solver settings")
+    master: MasterSettings = Field(default_factory=MasterSettings,
+                                   description="co-simulation master settings")
+    fmu: FmuSettings = Field(default_factory=FmuSettings, description="FMU backend")
     compare: CompareConfig = CompareConfig()
     output_channels: list[str] | None = Field(None, description="channel patterns to keep")
 
     # filled in by the loader: where the experiment came from
     source: str | None = Field(None, exclude=True)
+
+
+@lru_cache(maxsize=8)
+def _experiment_model(union) -> type[Experiment]:
+    return create_model("Experiment", __base__=Experiment, __doc__=Experiment.__doc__,
+                        vehicle=(union, Field(description="the vehicle")))
+
+
+def experiment_model() -> type[Experiment]:
+    """The :class:`Experiment` schema with the vehicle types registered now."""
+    return _experiment_model(vehicle_union())

@@ -11,8 +11,8 @@ Modules
 ``coupling``       ports and histories of the vehicle and ground units
 ``algorithms``     ``jacobi``, ``gauss-seidel``, ``iterative`` (strategy objects)
 ``master``         communication grid, events, initialization, stability, progress
-``ground``         rigid road and road-on-deck grounds the master evaluates itself
-``fakes``          pure-Python slaves with the FMU contract (tests, no FMUs needed)
+``inprocess``      the FMU models as slaves without FMU packaging (same code)
+``faults``         fault injection (a slave whose doStep fails on purpose)
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import contextlib
 from pathlib import Path
 
 from .algorithms import ALGORITHMS, Algorithm, make_algorithm, register
-from .master import Master, MasterSettings, communication_points
+from .master import Master, communication_points
+from .settings import MasterSettings
 from .slave import FmuSlave, SlaveBase, live_slaves
 
 __all__ = ["ALGORITHMS", "Algorithm", "FmuSlave", "Master", "MasterSettings", "SlaveBase",
@@ -30,7 +31,7 @@ __all__ = ["ALGORITHMS", "Algorithm", "FmuSlave", "Master", "MasterSettings", "S
 
 
 def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
-               fake: bool = False):
+               backend: str = "pythonfmu", step: float | None = None):
     """Instantiate the vehicle and ground slaves of ``scenario`` on ``stack``.
 
     Parameters
@@ -41,57 +42,46 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     fmu_dir : str or Path
         Where FMUs are built and cached.
     fmus : dict, optional
-        ``{"vehicle": path, "bridge": path or None}`` to use instead of building; without a
-        bridge, ``"road": path`` (a rigid-road FMU, :func:`vbfmu.fmu.ensure_road_fmu`) is
-        the ground instead of the master's own road evaluation.
-    fake : bool
-        Use the pure-Python slaves of :mod:`vbfmu.cosim.fakes` (no FMUs).
+        ``{"vehicle": path, "bridge" | "road": path}`` to use instead of building.
+    backend : str
+        An FMU backend of :data:`vbfmu.fmu.BACKENDS`, or ``"inprocess"``: the same models
+        driven in this process without FMU packaging (:mod:`vbfmu.cosim.inprocess`).
+    step : float, optional
+        Communication step [s] written as the FMUs' DefaultExperiment.
 
     Returns
     -------
     (vehicle, ground, vehicle_start, ground_start)
     """
-    from .ground import RoadGround, RoadOnDeck
+    from ..fmu import bridge_start_values, scenario_specs, vehicle_start_values
 
-    nc = scenario.vehicle.nc
-    if fake:
-        from .fakes import FakeBridge, FakeVehicle
+    vstart = vehicle_start_values(scenario)
+    gstart = bridge_start_values(scenario) if scenario.bridge is not None else {}
+    ground_role = "bridge" if scenario.bridge is not None else "road"
+    if backend == "inprocess" and fmus is None:
+        from .inprocess import InProcessSlave
 
-        vehicle = stack.enter_context(FakeVehicle(scenario))
-        vstart = FakeVehicle.start_values(scenario)
-        bridge = stack.enter_context(FakeBridge(scenario)) if scenario.bridge is not None \
-            else None
-        bstart = {}
-    else:
-        from ..fmu import bridge_start_values, ensure_fmus, vehicle_start_values
+        specs = scenario_specs(scenario, step)
+        vehicle = stack.enter_context(InProcessSlave(specs["vehicle"].model(), "vehicle"))
+        ground = stack.enter_context(InProcessSlave(specs[ground_role].model(), ground_role))
+        return vehicle, ground, vstart, gstart
+    if fmus is None:
+        from ..fmu import ensure_fmus
 
-        paths = fmus if fmus is not None else ensure_fmus(scenario, out_dir=fmu_dir)
-        vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
-        vstart = vehicle_start_values(scenario)
-        bridge = None
-        bstart = {}
-        if scenario.bridge is not None:
-            bpath = paths.get("bridge")
-            if bpath is None:
-                from ..errors import FmuCallError
+        fmus = ensure_fmus(scenario, out_dir=fmu_dir, backend=backend, step=step)
+    paths = dict(fmus)
+    if paths.get(ground_role) is None:
+        from ..errors import FmuCallError
 
-                raise FmuCallError("bridge", "load", "the scenario has a bridge but no "
-                                   "bridge FMU was given")
-            bridge = stack.enter_context(FmuSlave(bpath, "bridge"))
-            bstart = bridge_start_values(scenario)
-    if bridge is None and not fake and paths.get("road") is not None:  # a road FMU
-        ground = stack.enter_context(FmuSlave(paths["road"], "road"))
-    elif bridge is None:
-        ground = stack.enter_context(RoadGround(scenario.road, nc))
-    elif scenario.road is not None:
-        ground = stack.enter_context(RoadOnDeck(bridge, scenario.road, nc))
-    else:
-        ground = bridge
-    return vehicle, ground, vstart, bstart
+        raise FmuCallError(ground_role, "load", f"the scenario needs a {ground_role} FMU "
+                           "and none was given")
+    vehicle = stack.enter_context(FmuSlave(paths["vehicle"], "vehicle"))
+    ground = stack.enter_context(FmuSlave(paths[ground_role], ground_role))
+    return vehicle, ground, vstart, gstart
 
 
-def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool = False,
-              settings: MasterSettings | None = None, wrap=None):
+def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str = "pythonfmu",
+              fmu_dir="fmus", fmus=None, progress=None, wrap=None):
     """Run ``scenario`` by co-simulation of its vehicle and bridge FMUs.
 
     Parameters
@@ -103,11 +93,13 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
         FMU build and cache directory (``vbfmu.fmu.ensure_fmus``).
     fmus : dict, optional
         FMU files to use instead of building: ``{"vehicle": path, "bridge": path}``, or
-        ``{"vehicle": path, "road": path}`` for a rigid-road FMU as the ground.
-    fake : bool
-        Use pure-Python slaves instead of FMUs (testing).
+        ``{"vehicle": path, "road": path}`` on a rigid road.
+    backend : str
+        FMU backend (:data:`vbfmu.fmu.BACKENDS`), or ``"inprocess"`` for the same models
+        without FMU packaging.
     settings : MasterSettings, optional
-        Default: from ``scenario.exp.master``.
+        Master settings (default: ``MasterSettings()``; an experiment's are
+        ``exp.master``).
     wrap : callable, optional
         ``wrap(role, slave) -> slave`` applied to both units (fault injection, timing).
 
@@ -127,11 +119,11 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
     ConfigError
         Master settings that do not fit the run.
     """
-    exp = getattr(scenario, "exp", None)
     if settings is None:
-        settings = MasterSettings.from_config(getattr(exp, "master", None))
+        settings = MasterSettings()
     with contextlib.ExitStack() as stack:
-        vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, fake)
+        vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, backend,
+                                                     settings.step)
         if wrap is not None:
             vehicle = wrap("vehicle", vehicle)
             ground = wrap("ground", ground)
@@ -142,5 +134,6 @@ def run_cosim(scenario, progress=None, fmu_dir="fmus", *, fmus=None, fake: bool 
         p = getattr(unit, "path", None)
         return str(Path(p)) if p is not None else None
 
+    result.info["backend"] = backend if fmus is None else "given FMU files"
     result.info["fmus"] = {"vehicle": path_of(vehicle), "ground": path_of(ground)}
     return result

@@ -4,55 +4,25 @@ One adaptive integration of the coupled first-order system
 :class:`vbfmu.physics.coupled.ModalSystem` (bridge in its modal coordinates, contacts as
 rank-one terms, M_v inverted once), restarted at every event of the scenario: a contact
 entering or leaving the span (the right-hand side changes form) and the impulse (the
-velocities jump by ``M_a^-1 Q``). States on an event time are reported *after* the event.
+velocities jump by ``M_a^-1 Q``). At every event the output has two samples, just before
+and just after it (:attr:`vbfmu.scenario.Scenario.out_event`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time as _time
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import DOP853, LSODA, RK45, Radau, odeint
+from scipy.integrate import odeint
 
 from ..channels import make_channels
-from ..errors import ConfigError
 from ..physics.contact import on_span
-from ..physics.coupled import CoupledModel, ModalSystem
+from ..physics.coupled import ModalSystem
 from ..results import SimulationResult
-
-METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "LSODA": LSODA}
-
-
-def _check(scenario, rtol, atol, method):
-    src = getattr(scenario.exp, "source", None)
-    if method not in METHODS:
-        raise ConfigError(f"unknown method {method!r}; allowed: {sorted(METHODS)}", src,
-                          "monolithic.method")
-    if not (0.0 < rtol < 1.0):
-        raise ConfigError(f"rtol must be in (0, 1), got {rtol!r}", src, "monolithic.rtol")
-    if not (atol > 0.0 and np.isfinite(atol)):
-        raise ConfigError(f"atol must be > 0, got {atol!r}", src, "monolithic.atol")
-    if not scenario.speed > 0:
-        raise ConfigError(f"speed must be > 0 m/s, got {scenario.speed!r}", src,
-                          "vehicle.speed")
-    veh = scenario.vehicle
-    if scenario.bridge is not None and veh.nc:
-        span = float(veh.offsets.max() - veh.offsets.min())
-        if span >= scenario.bridge.params.L:
-            raise ConfigError(f"vehicle length {span} m must be < bridge span "
-                              f"L = {scenario.bridge.params.L} m", src, "vehicle")
-    imp = scenario.impulse
-    if imp is not None:
-        if veh.contacts[imp.contact].dof is None:
-            raise ConfigError(f"impulse on contact {veh.contacts[imp.contact].name!r}, which "
-                              "has no vehicle DOF (a moving force); use a vehicle with DOFs",
-                              src, "events.impulse.contact")
-        if not (scenario.t_start < imp.t < scenario.t_end):
-            raise ConfigError(f"impulse time {imp.t:g} s lies outside the run "
-                              f"({scenario.t_start:g} s, {scenario.t_end:g} s)", src,
-                              "events.impulse")
+from .settings import MonolithicSettings, method_class
 
 
 def segments(scenario) -> list[tuple[float, float]]:
@@ -88,24 +58,27 @@ class Trajectory:
     info: dict = field(default_factory=dict)
 
 
-def _settings(scenario, rtol, atol, method):
-    cfg = getattr(scenario.exp, "monolithic", None)
-    rtol = float(rtol if rtol is not None else (cfg.rtol if cfg is not None else 1e-9))
-    atol = float(atol if atol is not None else (cfg.atol if cfg is not None else 1e-12))
-    method = method if method is not None else (cfg.method if cfg is not None else "DOP853")
-    _check(scenario, rtol, atol, method)
-    return rtol, atol, method
+def resolve_settings(settings: MonolithicSettings | None = None, **overrides
+                     ) -> MonolithicSettings:
+    """``settings`` (default :class:`MonolithicSettings`) with the overrides that are not
+    None (``rtol``, ``atol``, ``method``), validated."""
+    base = settings if settings is not None else MonolithicSettings()
+    upd = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(base, **upd) if upd else base
 
 
-def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
+def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None, atol=None,
+              method=None) -> Trajectory:
     """Integrate the coupled equations of ``scenario``; the states behind
-    :func:`solve_monolithic` (same arguments, same errors)."""
-    rtol, atol, method = _settings(scenario, rtol, atol, method)
+    :func:`solve_monolithic` (same arguments)."""
+    settings = resolve_settings(settings, rtol=rtol, atol=atol, method=method)
+    rtol, atol, method = settings.rtol, settings.atol, settings.method
     wall0 = _time.perf_counter()
-    model = CoupledModel.from_scenario(scenario)
+    model = scenario.model
     system = ModalSystem(model)
     N = system.N
     t_out = np.asarray(scenario.t_out, dtype=float)
+    kinds = scenario.out_event
     Z = np.full((t_out.size, 2 * N), np.nan)
     n = system.n
     z = system.state(np.zeros(n), np.zeros(n), scenario.u0, scenario.ud0)
@@ -115,7 +88,7 @@ def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
     imp = scenario.impulse
     status, message = "success", "integration finished"
     filled = 0  # number of output samples written
-    solver_cls = METHODS[method]
+    solver_cls = method_class(method)
     L = scenario.bridge.params.L if scenario.bridge is not None else None
 
     try:
@@ -127,13 +100,19 @@ def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
             on = on_span(model.positions(tm), L) if L is not None else np.zeros(model.nc, bool)
             f = system.rhs_factory(on)
             jac = system.jacobian_factory(on) if method in ("Radau", "LSODA") else None
-            # output samples in [ta, tb) (and tb itself on the last stretch)
-            hi = np.searchsorted(t_out, tb, side="right" if last else "left")
+            # output samples of this stretch: [ta, tb), the sample just before the event at
+            # tb, and tb itself on the last stretch; a sample within rounding of ta or tb
+            # is at ta or tb (the state there, no integration to it)
+            tol = 1e-12 * max(1.0, abs(tb))
+            hi = int(np.searchsorted(t_out, tb + tol if last else tb - tol, side="right"))
+            if not last and hi < t_out.size and kinds[hi] == -1 and abs(t_out[hi] - tb) <= tol:
+                hi += 1
             idx = np.arange(filled, hi)
-            if idx.size and t_out[idx[0]] == ta:
-                Z[idx[0]] = z
-                idx = idx[1:]
-                filled += 1
+            at_start = idx[np.abs(t_out[idx] - ta) <= tol] if idx.size else idx
+            if at_start.size:
+                Z[at_start] = z
+                idx = idx[at_start.size:]
+                filled = int(at_start[-1]) + 1
             counters["segments"] += 1
             if method == "LSODA":
                 z, filled, idx = _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled,
@@ -168,24 +147,28 @@ def integrate(scenario, rtol=None, atol=None, method=None) -> Trajectory:
     return Trajectory(t_out[keep], q, qd, u, ud, status, message, counters, info)
 
 
-def solve_monolithic(scenario, rtol=None, atol=None, method=None) -> SimulationResult:
+def solve_monolithic(scenario, settings: MonolithicSettings | None = None, *, rtol=None,
+                     atol=None, method=None) -> SimulationResult:
     """Solve the coupled vehicle-bridge problem of ``scenario`` in one adaptive integration.
 
     Parameters
     ----------
     scenario : vbfmu.scenario.Scenario
         The run; ``bridge=None`` puts the vehicle on a rigid road.
+    settings : MonolithicSettings, optional
+        Method and tolerances (default ``MonolithicSettings()``; an experiment's are
+        ``exp.monolithic``).
     rtol, atol : float, optional
-        Relative and absolute tolerance of the local error control (scipy's weighted RMS
-        norm of ``err_i / (atol_i + rtol |z_i|)``). Defaults: ``scenario.exp.monolithic``.
+        Override the settings' relative and absolute tolerance of the local error control
+        (scipy's weighted RMS norm of ``err_i / (atol_i + rtol |z_i|)``).
         The state is ``[eta, eta', u, u']`` with ``eta`` the bridge's mass-normalized modal
         coordinates; ``atol`` is in physical units (m, m/s on the bridge basis coordinates
         q and the vehicle DOFs) and mapped onto eta by
         :meth:`~vbfmu.physics.coupled.ModalSystem.atol_vector`.
     method : str, optional
-        ``"DOP853"`` (default), ``"RK45"``, ``"Radau"`` (scipy ``OdeSolver`` classes,
-        dense output onto the grid) or ``"LSODA"`` (ODEPACK driven from Fortran through
-        ``scipy.integrate.odeint``: the fastest for small systems).
+        Override the settings' method: ``"DOP853"``, ``"RK45"``, ``"Radau"`` (scipy
+        ``OdeSolver`` classes, dense output onto the grid) or ``"LSODA"`` (ODEPACK driven
+        from Fortran through ``scipy.integrate.odeint``: the fastest for small systems).
 
     Returns
     -------
@@ -198,14 +181,15 @@ def solve_monolithic(scenario, rtol=None, atol=None, method=None) -> SimulationR
 
     Raises
     ------
-    ConfigError
-        Bad input: unknown method, tolerance out of range, speed <= 0, vehicle longer than
-        the span, impulse outside the run or on a contact without a DOF.
+    ValueError
+        An override out of range (unknown method, tolerance out of range); the scenario
+        itself was checked when it was built.
     """
-    tr = integrate(scenario, rtol, atol, method)
+    tr = integrate(scenario, settings, rtol=rtol, atol=atol, method=method)
     channels = make_channels(scenario, tr.t, tr.q, tr.qd, tr.u, tr.ud)
     return SimulationResult(tr.t, channels, solver="monolithic", status=tr.status,
-                            message=tr.message, counters=tr.counters, info=tr.info)
+                            message=tr.message, counters=tr.counters, info=tr.info,
+                            event=scenario.out_event[:tr.t.size], scenario=scenario)
 
 
 def _segment_ivp(solver_cls, f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counters,
@@ -236,24 +220,32 @@ def _segment_ivp(solver_cls, f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, ato
 def _segment_lsoda(f, jac, ta, tb, z, t_out, idx, Z, filled, rtol, atol, counters):
     """One stretch with ODEPACK's LSODA driven from Fortran (``scipy.integrate.odeint``):
     the same method as scipy's ``LSODA`` class, without a Python call per step. Samples
-    come from LSODA's own interpolation (Nordsieck history), as accurate as its steps."""
-    ts = np.concatenate([[ta], t_out[idx], [tb]])
+    come from LSODA's own interpolation (Nordsieck history), as accurate as its steps.
+
+    ``odeint`` needs strictly increasing times: samples within rounding of ``tb`` take
+    the end state instead of being passed to it."""
+    tol = 1e-12 * max(1.0, abs(tb))
+    inner = idx[t_out[idx] < tb - tol]
+    end = idx[inner.size:]
+    ts = np.concatenate([[ta], t_out[inner], [tb]])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         Y, info = odeint(f, z, ts, Dfun=jac, rtol=rtol, atol=atol, tfirst=True,
                          full_output=True, mxstep=10_000_000)
+    msg = str(info.get("message", ""))
+    if not msg.startswith("Integration successful"):
+        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): {msg.strip()}")
     counters["nfev"] += int(info["nfe"][-1])
     counters["njev"] += int(info["nje"][-1])
     counters["steps"] += int(info["nst"][-1])
-    msg = str(info.get("message", ""))
     if not np.all(np.isfinite(Y)):
-        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): the state became "
-                       "non-finite")
-    if not msg.startswith("Integration successful"):
-        raise _Failure(f"LSODA failed in ({ta:.6g} s, {tb:.6g} s): {msg}")
-    if idx.size:
-        Z[idx] = Y[1:-1]
-        filled = int(idx[-1]) + 1
+        raise _Failure(f"LSODA: the state became non-finite in ({ta:.6g} s, {tb:.6g} s)")
+    if inner.size:
+        Z[inner] = Y[1:-1]
+        filled = int(inner[-1]) + 1
+    if end.size:
+        Z[end] = Y[-1]
+        filled = int(end[-1]) + 1
     return Y[-1].copy(), filled, idx[:0]
 
 
