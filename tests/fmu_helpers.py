@@ -30,32 +30,19 @@ MESSAGES: list = []
 _CALLBACKS = []
 
 
+def _record(instance, status, category, text):
+    MESSAGES.append((instance, status, category, text))
+
+
 def _callbacks():
-    """fmi2 callbacks whose logger appends to :data:`MESSAGES` (fmpy's native logger proxy
-    is global, so one set of callbacks serves every instance)."""
+    """fmi2 callbacks whose logger appends to :data:`MESSAGES`, through the process-wide
+    logger of :func:`vbfmu.cosim.slave.fmi2_callbacks` (fmpy's native logger proxy is one
+    global pointer: every FMU of the process must go through that one callback)."""
     if _CALLBACKS:
         return _CALLBACKS[0]
-    from ctypes import byref
+    from vbfmu.cosim.slave import fmi2_callbacks
 
-    from fmpy.fmi2 import (
-        calloc,
-        fmi2CallbackAllocateMemoryTYPE,
-        fmi2CallbackFreeMemoryTYPE,
-        fmi2CallbackFunctions,
-        fmi2CallbackLoggerTYPE,
-        free,
-    )
-    from fmpy.logging import addLoggerProxy
-
-    def logger(env, instance, status, category, message):
-        MESSAGES.append(((instance or b"").decode(), status, (category or b"").decode(),
-                         (message or b"").decode()))
-
-    cb = fmi2CallbackFunctions()
-    cb.logger = fmi2CallbackLoggerTYPE(logger)
-    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    addLoggerProxy(byref(cb))
+    cb = fmi2_callbacks(_record)
     _CALLBACKS.append(cb)
     return cb
 

@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import functools
 import shutil
 import tempfile
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,69 @@ def live_slaves() -> list:
     return list(_LIVE)
 
 
+# -- fmi2 callbacks ----------------------------------------------------------------------
+# fmpy formats an FMU's variadic log message in a small native proxy that forwards it to
+# ONE process-wide Python function (fmpy.logging.addLoggerProxy sets that pointer each
+# time it is called). So every instance gets its own callbacks struct whose
+# componentEnvironment identifies its message sink, and the forwarded-to function is one
+# module-level callback that lives as long as the process: no instance ever leaves the
+# proxy pointing at a freed callback, and each FMU's messages reach its own instance.
+
+_SINKS: dict = {}                # componentEnvironment -> sink(instance, status, category, text)
+_NEXT_ENV = [1]
+_PROCESS_LOGGER: list = []       # [the ctypes callback], created once, never freed
+
+
+def _dispatch(env, instance, status, category, message):
+    sink = _SINKS.get(env)
+    if sink is not None:
+        def text(b):
+            return b.decode("utf-8", "replace") if b else ""
+
+        sink(text(instance), int(status), text(category), text(message))
+
+
+def _append_status_text(log, instance, status, category, text):
+    log.append((status, text))
+
+
+def fmi2_callbacks(sink):
+    """fmi2 callback functions whose logger calls ``sink(instance, status, category,
+    text)`` for every message of an FMU instantiated with them.
+
+    The returned struct must stay alive while such an FMU instance exists; when it is
+    garbage-collected its sink is dropped. ``sink`` must not refer to the object that
+    holds the struct (that would keep both alive).
+    """
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    if not _PROCESS_LOGGER:
+        _PROCESS_LOGGER.append(fmi2CallbackLoggerTYPE(_dispatch))
+    env = _NEXT_ENV[0]
+    _NEXT_ENV[0] += 1
+    cb = fmi2CallbackFunctions()
+    cb.logger = _PROCESS_LOGGER[0]
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = env
+    _SINKS[env] = sink
+    weakref.finalize(cb, _SINKS.pop, env, None)
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        # the struct's logger becomes the native formatter, which calls _dispatch
+        addLoggerProxy(ctypes.byref(cb))
+    except Exception:  # noqa: BLE001 - messages then arrive unformatted
+        pass
+    return cb
+
+
 class SlaveBase:
     """Interface of a co-simulation slave as the master uses it.
 
@@ -54,6 +119,11 @@ class SlaveBase:
 
     name: str = "slave"
     can_get_set_state: bool = False
+    #: the slave takes input rates through fmi2SetRealInputDerivatives (FMI
+    #: canInterpolateInputs)
+    can_interpolate_inputs: bool = False
+    #: the slave gives output rates through fmi2GetRealOutputDerivatives up to this order
+    max_output_derivative_order: int = 0
 
     def __init__(self):
         self.variables: dict[str, str] = {}
@@ -126,6 +196,37 @@ class SlaveBase:
         self.require(names)
         return RealPort(self, list(names))
 
+    def input_port(self, names, order: int) -> RealPort:
+        """Inputs ``names`` with their rates up to ``order`` (0, 1, 2): the port's buffer
+        is ``[values, rates, second rates]``. This default sets the rates through the
+        contact interface's rate inputs ``der_<name>``, ``der2_<name>``; an FMU that can
+        interpolate its inputs takes them through fmi2SetRealInputDerivatives instead
+        (:class:`FmuSlave`).
+
+        Raises
+        ------
+        FmuCallError
+            A rate input is missing (order 2 without ``der2_*`` inputs: use a lower
+            extrapolation order).
+        """
+        names = list(names)
+        full = names + [f"der_{n}" for n in names] * (order >= 1) \
+            + [f"der2_{n}" for n in names] * (order >= 2)
+        missing = [x for x in full if x not in self.variables]
+        if missing and order == 2 and all(m.startswith("der2_") for m in missing):
+            raise FmuCallError(self.name, "variable lookup",
+                               "no second-rate inputs (der2_*) and no "
+                               "fmi2SetRealInputDerivatives: extrapolation order 2 needs "
+                               "them; use master.extrapolation <= 1")
+        return self.real_port(full)
+
+    def output_port(self, names) -> RealPort:
+        """Outputs ``names`` and their rates: the buffer is ``[values, rates]``. Through
+        the rate outputs ``der_<name>`` when the FMU has them (one call), else through
+        fmi2GetRealOutputDerivatives of order 1 (:class:`FmuSlave`)."""
+        names = list(names)
+        return self.real_port(names + [f"der_{n}" for n in names])
+
 
 class RealPort:
     """Get/set a fixed list of real variables of one slave.
@@ -181,6 +282,79 @@ class _FmiRealPort(RealPort):
             raise s._error("fmi2SetReal", res)
 
 
+class _FmiInputDerivativePort(RealPort):
+    """Inputs and their rates: one fmi2SetReal of the values, one
+    fmi2SetRealInputDerivatives of every rate (orders 1..order) - the FMI way for an FMU
+    with canInterpolateInputs, no rate input variables needed."""
+
+    def __init__(self, slave: FmuSlave, names: list[str], order: int):
+        m = len(names)
+        self.slave = slave
+        self.names = names
+        self._m, self._nd = m, m * order
+        self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
+        self._dvr = (ctypes.c_uint * (m * order))(*([slave.vr[x] for x in names] * order))
+        self._order = (ctypes.c_int * (m * order))(*[k for k in range(1, order + 1)
+                                                     for _ in range(m)])
+        self._cbuf = (ctypes.c_double * (m * (order + 1)))()
+        self._rates = (ctypes.c_double * (m * order)).from_buffer(self._cbuf, 8 * m)
+        self.buffer = np.ctypeslib.as_array(self._cbuf)
+        fns = slave._fmu._functions
+        self._get = fns["fmi2GetReal"]
+        self._set = fns["fmi2SetReal"]
+        self._setd = fns["fmi2SetRealInputDerivatives"]
+
+    def get(self) -> np.ndarray:
+        """Reads the values back (an FMU gives no input rates)."""
+        s = self.slave
+        res = self._get(s._component, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2GetReal", res)
+        return self.buffer
+
+    def send(self) -> None:
+        s = self.slave
+        res = self._set(s._component, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2SetReal", res)
+        if self._nd:
+            res = self._setd(s._component, self._dvr, self._nd, self._order, self._rates)
+            if res > 1:
+                raise s._error("fmi2SetRealInputDerivatives", res)
+
+
+class _FmiOutputDerivativePort(RealPort):
+    """Outputs and their first rates: fmi2GetReal, then fmi2GetRealOutputDerivatives of
+    order 1 (for an FMU that has no rate outputs but maxOutputDerivativeOrder >= 1)."""
+
+    def __init__(self, slave: FmuSlave, names: list[str]):
+        m = len(names)
+        self.slave = slave
+        self.names = names
+        self._m = m
+        self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
+        self._order = (ctypes.c_int * m)(*([1] * m))
+        self._cbuf = (ctypes.c_double * (2 * m))()
+        self._rates = (ctypes.c_double * m).from_buffer(self._cbuf, 8 * m)
+        self.buffer = np.ctypeslib.as_array(self._cbuf)
+        fns = slave._fmu._functions
+        self._get = fns["fmi2GetReal"]
+        self._getd = fns["fmi2GetRealOutputDerivatives"]
+
+    def get(self) -> np.ndarray:
+        s = self.slave
+        res = self._get(s._component, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2GetReal", res)
+        res = self._getd(s._component, self._vr, self._m, self._order, self._rates)
+        if res > 1:
+            raise s._error("fmi2GetRealOutputDerivatives", res)
+        return self.buffer
+
+    def send(self) -> None:
+        raise FmuCallError(self.slave.name, "fmi2SetReal", "outputs cannot be set")
+
+
 class FmuSlave(SlaveBase):
     """An FMI 2.0 co-simulation FMU instance, driven through fmpy.
 
@@ -223,6 +397,8 @@ class FmuSlave(SlaveBase):
                                f"{path} is not an FMI 2.0 co-simulation FMU")
         self.model_description = md
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.can_interpolate_inputs = bool(md.coSimulation.canInterpolateInputs)
+        self.max_output_derivative_order = int(md.coSimulation.maxOutputDerivativeOrder or 0)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.variables = {v.name: v.causality for v in md.modelVariables}
         self._types = {v.name: v.type for v in md.modelVariables}
@@ -245,30 +421,9 @@ class FmuSlave(SlaveBase):
 
     # -- logging and the status gate ---------------------------------------------------
     def _callbacks(self):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-
-        def logger(component, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            self._log.append((int(status), text))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # noqa: BLE001 - messages then arrive unformatted
-            pass
-        self._cb = cb  # keep alive as long as the instance
-        return cb
+        # kept as long as the instance (and its FMU); its messages go to self._log
+        self._cb = fmi2_callbacks(functools.partial(_append_status_text, self._log))
+        return self._cb
 
     def log_messages(self) -> list[tuple[str, str]]:
         """The FMU's recent log messages as ``(status, text)``."""
@@ -356,6 +511,21 @@ class FmuSlave(SlaveBase):
     def real_port(self, names) -> RealPort:
         self.require(names)
         return _FmiRealPort(self, list(names))
+
+    def input_port(self, names, order: int) -> RealPort:
+        if order >= 1 and self.can_interpolate_inputs:
+            self.require(names)
+            return _FmiInputDerivativePort(self, list(names), order)
+        return super().input_port(names, order)
+
+    def output_port(self, names) -> RealPort:
+        names = list(names)
+        rates = [f"der_{n}" for n in names]
+        if (all(self.variables.get(r) == "output" for r in rates)
+                or self.max_output_derivative_order < 1):
+            return super().output_port(names)
+        self.require(names)
+        return _FmiOutputDerivativePort(self, names)
 
     def _cleanup(self):
         if self._fmu is not None and self._component is not None:

@@ -163,6 +163,96 @@ class CosineBasis(Basis):
         a = 2.0 * np.pi * self.k / self.L
         return np.diag(a**4 * self.L / 2.0)
 
+    def normalized_modes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Exact generalized eigenpairs of the normalized integrals (L = rho = EI = 1).
+
+        ``K v = lam M v`` with ``M = ones + I/2`` and ``K = diag(d_k)``,
+        ``d_k = (2 k pi)^4 / 2``: see :func:`cosine_secular_modes`. The bridge's modes
+        are ``omega2 = lam EI / (rho L^4)``, ``V = V_hat / sqrt(rho L)``.
+
+        Returns
+        -------
+        lam : ndarray, shape (n,)
+            Ascending.
+        V : ndarray, shape (n, n)
+            Columns ``V^T M V = I``, ``sum(v) > 0``.
+        """
+        return cosine_secular_modes(self.n)
+
+
+_SECULAR_CACHE: dict = {}
+
+
+def cosine_secular_modes(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenpairs of ``diag(d) v = lam (I/2 + e e^T) v``, ``d_k = (2 k pi)^4 / 2``, in
+    float64 to rounding (the cosine basis on L = rho = EI = 1).
+
+    The mass matrix is a rank-one update of a diagonal, so ``v ~ (D - mu)^-1 e`` with
+    ``mu = lam / 2`` a root of the secular equation::
+
+        f(mu) = sum_k 1 / (d_k - mu) - 1 / (2 mu) = 0
+
+    one in (0, d_1) and one in each (d_{k-1}, d_k). As LAPACK's dlaed4 does, each root is
+    sought as ``mu = p + tau`` about the pole ``p`` nearest to it (the sign of f at the
+    middle of the bracket tells which), so the differences ``d_k - mu = (d_k - p) - tau``
+    and with them the eigenvector entries keep full relative accuracy; the root itself
+    by safeguarded Newton on ``tau`` inside its bracket (bisection where Newton leaves
+    it). LAPACK's symmetric eigensolver on the Cholesky-transformed matrix loses up to
+    ~1e-11 relative on the lowest modes at n = 50 (the matrix is strongly graded).
+
+    Returns
+    -------
+    lam : ndarray, shape (n,)
+        Ascending.
+    V : ndarray, shape (n, n)
+        Columns mass-normalized (``V^T M V = I``) with ``sum(v) > 0``.
+    """
+    n = int(n)
+    hit = _SECULAR_CACHE.get(n)
+    if hit is not None:
+        return hit[0].copy(), hit[1].copy()
+    a = 2.0 * np.pi * np.arange(1, n + 1, dtype=float)
+    d = a**4 / 2.0
+    lo = np.concatenate(([0.0], d[:-1]))   # root i lies in (lo_i, d_i)
+    hi = d
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mid = 0.5 * (lo + hi)
+        fmid = np.sum(1.0 / (d[None, :] - mid[:, None]), axis=1) - 0.5 / mid
+    left = fmid > 0                       # the root is nearer the lower pole
+    p = np.where(left, lo, hi)            # origin: the nearest pole
+    delta = d[None, :] - p[:, None]       # d_k - p, exact 0 at the origin's own pole
+    # bracket in tau: (0, mid - lo] from a lower pole, [mid - hi, 0) from an upper one
+    ta = np.where(left, 0.0, mid - hi)
+    tb = np.where(left, mid - lo, 0.0)
+    tau = 0.5 * (ta + tb)
+
+    def f_df(t):
+        r = 1.0 / (delta - t[:, None])
+        mu = p + t
+        return (np.sum(r, axis=1) - 0.5 / mu,
+                np.sum(r * r, axis=1) + 0.5 / (mu * mu))
+
+    for _ in range(200):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f, df = f_df(tau)
+        neg = f < 0                       # f increases with tau: the root is above
+        ta = np.where(neg, tau, ta)
+        tb = np.where(neg, tb, tau)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            new = tau - f / df
+        bad = ~((new > ta) & (new < tb)) | ~np.isfinite(new)
+        new = np.where(bad, 0.5 * (ta + tb), new)
+        done = (np.abs(new - tau) <= 2.0 * np.finfo(float).eps * np.abs(new)) | (f == 0)
+        tau = np.where(f == 0, tau, new)
+        if np.all(done | (tb - ta <= 4.0 * np.finfo(float).eps * np.abs(tau))):
+            break
+    v = 1.0 / (delta - tau[:, None])      # rows: one eigenvector each
+    norm = np.sqrt(0.5 * np.sum(v * v, axis=1) + np.sum(v, axis=1) ** 2)
+    V = (v / norm[:, None]).T
+    lam = 2.0 * (p + tau)
+    _SECULAR_CACHE[n] = (lam, V)
+    return lam.copy(), V.copy()
+
 
 @register("simply-supported", "sine")
 class SineBasis(Basis):

@@ -7,6 +7,7 @@ its deflection at given points, for any registered basis.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -133,8 +134,18 @@ class Bridge:
 
     @cached_property
     def modes(self) -> BridgeModes:
-        """The modal decomposition (once per bridge; see :class:`BridgeModes`)."""
+        """The modal decomposition (once per bridge; see :class:`BridgeModes`): exact
+        where the basis provides its normalized eigenpairs (``normalized_modes``, the
+        cosine basis), closed form for diagonal integrals, else :func:`generalized_eigh`."""
         Mb, Kb = self.M, self.K
+        exact = getattr(self.basis, "normalized_modes", None)
+        if exact is not None:  # the basis knows its modes exactly (the cosine basis)
+            p = self.params
+            lam, Vh = exact()
+            omega2 = lam * (p.EI / (p.rho * p.L**4))
+            V = Vh / math.sqrt(p.rho * p.L)
+            omega2 = np.clip(omega2, 0.0, None)
+            return BridgeModes(omega2, V, None, 2.0 * p.zeta * np.sqrt(omega2))
         if (np.count_nonzero(Mb - np.diag(np.diag(Mb))) == 0
                 and np.count_nonzero(Kb - np.diag(np.diag(Kb))) == 0):
             vdiag = 1.0 / np.sqrt(np.diag(Mb))

@@ -6,7 +6,8 @@ through the generalized force ``Q(tau) = -sum_j phi(x_j(tau))^T F_j(tau)`` with
 the mass-normalized modes (``q = V eta``, :attr:`vbfmu.physics.bridge.Bridge.modes`; modal
 damping keeps them uncoupled) each mode is stepped exactly (matrix exponential) for a
 forcing that is quadratic over a substep: the modal force is sampled at the substep's
-start, middle and end. Substeps are split where a contact enters or leaves the span and
+start, middle and end (:meth:`BridgeStepper.modal_map`: balanced, so stiff modes are as
+accurate as soft ones). Substeps are split where a contact enters or leaves the span and
 are short enough that the fastest basis wave moves less than :data:`SUBSTEP_PHASE` rad
 under a contact, so this error stays far below the coupling error of a co-simulation.
 
@@ -30,12 +31,13 @@ import numpy as np
 
 from .bridge import Bridge
 from .contact import contact_rows, on_span
-from .integrators import poly_input_propagator
+from .integrators import expm
 
 #: largest phase [rad] the fastest basis function moves under a contact in one substep
 SUBSTEP_PHASE = 0.05
 
-# rates of the quadratic through samples at 0, hs/2, hs (see integrators.quadratic_rates)
+# rates of the quadratic through samples at 0, hs/2, hs in the normalized time tau / hs
+# (see integrators.quadratic_rates): p(s) = sum_r (_QUAD @ samples)_r s^r / r!
 _QUAD = np.array([[1.0, 0.0, 0.0], [-3.0, 4.0, -1.0], [4.0, -8.0, 4.0]])
 
 
@@ -68,14 +70,6 @@ class BridgeStepper:
         self.road = road
         if not np.all(modes.omega2 > 0):
             raise ValueError("bridge stiffness matrix is not positive definite")
-        n = self.n
-        A = np.zeros((n, 2, 2))
-        A[:, 0, 1] = 1.0
-        A[:, 1, 0] = -modes.omega2
-        A[:, 1, 1] = -modes.two_zeta_omega
-        B = np.zeros((n, 2, 1))
-        B[:, 1, 0] = 1.0
-        self._A, self._B = A, B
         p = bridge.params
         # fastest spatial wave number of the basis (beam: omega^2 = EI kappa^4 / rho)
         self._kappa = float((modes.omega2.max() * p.rho / p.EI) ** 0.25)
@@ -91,14 +85,35 @@ class BridgeStepper:
             [eta_i, eta_i'](hs) = T[i] @ [eta_i, eta_i', Q_i(0), Q_i(hs/2), Q_i(hs)]
 
         exact for a modal force ``Q_i`` quadratic over the substep (cached).
+
+        Each mode's exponential is taken of its *balanced* augmented matrix: state
+        ``[omega eta, eta']`` (both in the units of a velocity), the force's polynomial in
+        the normalized time ``tau / hs``, so every entry is O(1) or O(omega hs) and every
+        mode is accurate to ~eps omega hs. (In ``[eta, eta']`` with time in seconds the
+        matrix would hold ``-omega^2 hs`` next to ``hs``: its norm, and with it the
+        rounding error of the scaling and squaring, grows like ``(omega hs)^2`` and
+        reaches 1e-8 for a mode with omega hs = 40.)
         """
         T = self._maps.get(hs)
         if T is None:
-            Phi, G = poly_input_propagator(self._A, self._B, hs, order=2)
-            G = np.stack([g[:, :, 0] for g in G])               # (3 rates, n, 2)
-            R = _QUAD / np.array([1.0, hs, hs * hs])[:, None]    # rates from samples
-            W = np.einsum("rk,rns->nsk", R, G)                   # (n, 2, 3 samples)
-            T = np.concatenate((Phi, W), axis=2)
+            w = np.sqrt(self.modes.omega2)
+            n = self.n
+            aug = np.zeros((n, 5, 5))
+            aug[:, 0, 1] = w * hs
+            aug[:, 1, 0] = -w * hs
+            aug[:, 1, 1] = -self.modes.two_zeta_omega * hs
+            aug[:, 1, 2] = hs
+            aug[:, 2, 3] = 1.0
+            aug[:, 3, 4] = 1.0
+            E = expm(aug)                       # each mode with its own scaling
+            G = E[:, :2, 2:] @ _QUAD             # (n, 2, 3): the weights of the samples
+            T = np.empty((n, 2, 5))
+            T[:, 0, 0] = E[:, 0, 0]
+            T[:, 0, 1] = E[:, 0, 1] / w
+            T[:, 1, 0] = E[:, 1, 0] * w
+            T[:, 1, 1] = E[:, 1, 1]
+            T[:, 0, 2:] = G[:, 0, :] / w[:, None]
+            T[:, 1, 2:] = G[:, 1, :]
             if len(self._maps) >= self.CACHE:
                 del self._maps[next(iter(self._maps))]
             self._maps[hs] = T
@@ -122,6 +137,14 @@ class BridgeStepper:
         if len(cuts) == 2 and h <= hs_max:
             return ((0.0, h),)                 # the usual case: one substep
         cuts.sort()
+        # contacts crossing a support at the same instant (to rounding) cut once: never
+        # a substep of zero length
+        kept = [cuts[0]]
+        for c in cuts[1:]:
+            if c - kept[-1] > lo:
+                kept.append(c)
+        kept[-1] = h
+        cuts = kept
         out = []
         for a, b in zip(cuts[:-1], cuts[1:], strict=True):
             m = max(1, math.ceil((b - a) / hs_max))
@@ -163,7 +186,10 @@ class BridgeStepper:
             if not all(on):                             # masked for the whole substep
                 Fs = Fs * np.tile(np.array(on, dtype=float), 3)
             # basis loads r_k = sum_j phi(x_j(tau_k)) F_j(tau_k); phi vanishes at both
-            # supports, so the samples need no mask of their own
+            # supports, so the samples need no mask of their own; positions off the span
+            # are evaluated at the nearest support (a clamped eigenfunction overflows far
+            # outside, and 0 * inf would be NaN)
+            xs = np.clip(xs, 0.0, L)
             r = np.matmul(Fs.reshape(3, 1, nc), rows(xs).reshape(3, nc, n)).reshape(3, n)
             # [eta, eta', Q(0), Q(hs/2), Q(hs)] per mode, Q = -r V the modal forces
             z = np.concatenate((eta, -project(r).T), axis=1)

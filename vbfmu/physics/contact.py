@@ -79,9 +79,11 @@ def contact_rows(basis: Basis, x, order: int = 1):
     Phi, dPhi[, d2Phi] : ndarray, shape (nc, n)
     """
     x = np.atleast_1d(np.asarray(x, dtype=float))
-    rows = basis.eval_all(x)[:order + 1]
     mask = on_span(x, basis.L)
     if mask.all():
-        return rows
+        return basis.eval_all(x)[:order + 1]
+    # off the span the rows are evaluated at the nearest support (an eigenfunction of the
+    # clamped beam grows like e^(beta |x|) outside: never inf * 0), then zeroed
+    rows = basis.eval_all(np.clip(x, 0.0, basis.L))[:order + 1]
     m = mask[:, None]
     return tuple(np.where(m, r, 0.0) for r in rows)

@@ -36,8 +36,11 @@ _THETA13 = 5.371920351148152
 def expm(A) -> np.ndarray:
     """Matrix exponential of ``A`` (shape ``(m, m)`` or a stack ``(..., m, m)``).
 
-    Scaling and squaring with the [13/13] Pade approximant; one common scaling for a
-    whole stack (the largest 1-norm decides).
+    Scaling and squaring with the [13/13] Pade approximant. Each matrix of a stack gets
+    its own scaling ``2^-s`` from its own 1-norm (and ``s`` squarings), exactly what it
+    would get alone: a stack of bridge modes is then as accurate per mode as one mode at a
+    time (one common scaling, set by the stiffest mode, would cost the soft modes ``2^s``
+    in rounding error).
 
     Parameters
     ----------
@@ -53,15 +56,15 @@ def expm(A) -> np.ndarray:
     if A.ndim < 2 or A.shape[-1] != A.shape[-2]:
         raise ValueError(f"expm needs square matrices, got shape {A.shape}")
     m = A.shape[-1]
-    if m == 0:
+    if m == 0 or A.size == 0:
         return A.copy()
     if not np.all(np.isfinite(A)):
         raise ValueError("expm: matrix has non-finite entries")
-    norm1 = float(np.max(np.sum(np.abs(A), axis=-2))) if A.size else 0.0
-    s = 0
-    if norm1 > _THETA13:
-        s = int(np.ceil(np.log2(norm1 / _THETA13)))
-    As = A / (2.0 ** s)
+    norm1 = np.max(np.sum(np.abs(A), axis=-2), axis=-1)          # one per matrix
+    s = np.zeros(norm1.shape, dtype=int)
+    big = norm1 > _THETA13
+    s[big] = np.ceil(np.log2(norm1[big] / _THETA13)).astype(int)
+    As = A / (2.0 ** s)[..., None, None]
     Id = np.broadcast_to(np.eye(m), A.shape)
     A2 = As @ As
     A4 = A2 @ A2
@@ -72,8 +75,14 @@ def expm(A) -> np.ndarray:
     V = (A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2)
          + b[6] * A6 + b[4] * A4 + b[2] * A2 + b[0] * Id)
     R = np.linalg.solve(V - U, V + U)
-    for _ in range(s):
-        R = R @ R
+    smax = int(s.max())
+    if smax and np.all(s == smax):
+        for _ in range(smax):
+            R = R @ R
+    else:
+        for k in range(smax):          # square only the matrices that still need it
+            more = s > k
+            R[more] = R[more] @ R[more]
     return R
 
 
