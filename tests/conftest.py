@@ -13,21 +13,23 @@ def fmu_dir(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def seed_vehicle_fmu(fmu_dir):
-    """The seed experiment's scenario and its vehicle FMU: ``(scenario, Path)``."""
+    """The seed experiment's scenario and its pythonfmu vehicle FMU: ``(scenario, Path)``
+    (the native FMUs have fixtures of their own in the test_native_* files)."""
     from fmu_helpers import SEED_STEP, seed_scenario
 
     from vbfmu.fmu import ensure_fmu, vehicle_spec
 
     sc = seed_scenario()
-    return sc, ensure_fmu(vehicle_spec(sc, SEED_STEP), fmu_dir)
+    return sc, ensure_fmu(vehicle_spec(sc, SEED_STEP), fmu_dir, backend="pythonfmu")
 
 
 @pytest.fixture(scope="session")
 def seed_fmus(fmu_dir):
-    """The seed scenario and its FMUs: ``(scenario, {"vehicle": Path, "bridge": Path})``."""
+    """The seed scenario and its pythonfmu FMUs: ``(scenario, {"vehicle": Path,
+    "bridge": Path})``."""
     from fmu_helpers import SEED_STEP, seed_scenario
 
     from vbfmu.fmu import ensure_fmus
 
     sc = seed_scenario()
-    return sc, ensure_fmus(sc, fmu_dir, step=SEED_STEP)
+    return sc, ensure_fmus(sc, fmu_dir, step=SEED_STEP, backend="pythonfmu")

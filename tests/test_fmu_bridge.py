@@ -154,7 +154,7 @@ def test_clamped_eigen_basis_matches_textbook_modes(fmu_dir):
         vehicle={"type": "moving_force", "forces": [F0], "offsets": [0.0], "speed": V},
         bridge={"L": L, "rho": RHO, "EI": EI, "n_modes": n, "support": "clamped-clamped",
                 "basis": "eigen"})
-    path = ensure_fmu(bridge_spec(sc), fmu_dir)
+    path = ensure_fmu(bridge_spec(sc), fmu_dir, backend="pythonfmu")
     assert path.name == "bridge_clamped-clamped_eigen_n4_nc1.fmu"
     T = 15.0
     t = np.linspace(0.0, T, 3)

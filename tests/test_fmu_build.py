@@ -43,26 +43,26 @@ def _start(path, name):
 
 def test_cache_reuses_and_rebuilds_on_structure_start_values_or_force(tmp_path):
     sc = seed_scenario()
-    first = ensure_fmus(sc, tmp_path)
+    first = ensure_fmus(sc, tmp_path, backend="pythonfmu")
     stamp = {k: p.stat().st_mtime_ns for k, p in first.items()}
-    again = ensure_fmus(sc, tmp_path)
+    again = ensure_fmus(sc, tmp_path, backend="pythonfmu")
     assert {k: p.stat().st_mtime_ns for k, p in again.items()} == stamp  # reused
     # a parameter value is a start value of the FMU: same file, rebuilt to carry it
     sc2 = seed_scenario(bridge={"L": 300.0, "rho": 800.0, "EI": 7e8, "n_modes": 3})
-    b2 = ensure_fmus(sc2, tmp_path)["bridge"]
+    b2 = ensure_fmus(sc2, tmp_path, backend="pythonfmu")["bridge"]
     assert b2 == first["bridge"] and _start(b2, "L") == 300.0
     # ... unless only the structure must match (a master that sets every start value)
     sc3 = seed_scenario(bridge={"L": 350.0, "rho": 800.0, "EI": 7e8, "n_modes": 3})
-    b3 = ensure_fmus(sc3, tmp_path, exact=False)["bridge"]
+    b3 = ensure_fmus(sc3, tmp_path, exact=False, backend="pythonfmu")["bridge"]
     assert _start(b3, "L") == 300.0
     # the number of modes is structural: a new file whose name says so
     sc5 = seed_scenario(bridge={"L": 400.0, "rho": 800.0, "EI": 7e8, "n_modes": 5})
-    p5 = ensure_fmus(sc5, tmp_path)["bridge"]
+    p5 = ensure_fmus(sc5, tmp_path, backend="pythonfmu")["bridge"]
     assert p5.name == "bridge_clamped-clamped_cosine_n5_nc2.fmu" and p5 != first["bridge"]
     # a stale key (e.g. an FMU of an older build) is rebuilt
     key = fb.fmu_key(first["vehicle"])
     fb._rezip(first["vehicle"], {"resources/vbfmu_structure.json": json.dumps({"key": "old"})})
-    assert ensure_fmus(sc, tmp_path)["vehicle"] == first["vehicle"]
+    assert ensure_fmus(sc, tmp_path, backend="pythonfmu")["vehicle"] == first["vehicle"]
     assert fb.fmu_key(first["vehicle"]) == key
 
 
@@ -103,11 +103,12 @@ def test_a_definition_change_changes_the_key_and_both_versions_run_side_by_side(
 
 
 def test_cli_build_writes_and_reuses(tmp_path, capsys):
-    assert main(["build", str(SEED), "--out", str(tmp_path)]) == 0
+    assert main(["build", str(SEED), "--out", str(tmp_path), "--backend", "pythonfmu"]) == 0
     out = capsys.readouterr().out
     assert "vehicle_rigid_2dof.fmu (built)" in out
     assert "bridge_clamped-clamped_cosine_n3_nc2.fmu (built)" in out
-    assert main(["build", "--out", str(tmp_path)]) == 0  # default: the seed experiment
+    # default: the seed experiment
+    assert main(["build", "--out", str(tmp_path), "--backend", "pythonfmu"]) == 0
     assert capsys.readouterr().out.count("(up to date)") == 2
 
 

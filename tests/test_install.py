@@ -53,5 +53,7 @@ def test_wheel_install_builds_and_runs_the_seed_fmus(tmp_path):
     run = _run([venv / "bin" / "vbfmu", "run", REPO / "experiments" / "seed_bridge.yaml",
                 "--out", tmp_path / "out", "--no-plots", "--quiet"], cwd=tmp_path)
     assert (tmp_path / "out" / "results.csv").is_file(), run.stderr
+    # the default backend where a C compiler is: native, compiled from the C runtime the
+    # wheel ships (vbfmu/fmu/native/c)
     assert sorted(p.name for p in (tmp_path / "fmus").glob("*.fmu")) == [
-        "bridge_clamped-clamped_cosine_n3_nc2.fmu", "vehicle_rigid_2dof.fmu"]
+        "bridge_clamped-clamped_cosine_n3_nc2_native.fmu", "vehicle_rigid_2dof_native.fmu"]

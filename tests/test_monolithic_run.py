@@ -176,16 +176,13 @@ def test_numerical_failure_is_a_status_not_an_exception(tmp_path, monkeypatch, m
     assert np.all(np.isfinite(r["vehicle.y1"]))
 
 
-def test_cosim_solver_path_writes_the_same_columns(tmp_path, monkeypatch):
+def test_cosim_solver_path_writes_the_same_columns(tmp_path):
     """``--solver cosim`` goes through vbfmu.cosim.run_cosim (here with the FMU models in
-    process, no FMU build) and writes the same columns as the monolithic run."""
-    import vbfmu.cosim as cosim
-
-    real = cosim.run_cosim
-    monkeypatch.setattr(cosim, "run_cosim", lambda sc, settings=None, progress=None: real(
-        sc, settings, progress=False, backend="inprocess"))
+    process, ``--backend inprocess``: no FMU build) and writes the same columns as the
+    monolithic run."""
     exp = _write(tmp_path, _with(master={"step": 2e-3}, time={"t_end": 0.1}))
-    assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet"]) == 0
+    assert main(["run", str(exp), "--out", str(tmp_path / "c"), "--no-plots", "--quiet",
+                 "--backend", "inprocess"]) == 0
     assert main(["run", str(exp), "--solver", "monolithic", "--out", str(tmp_path / "m"),
                  "--no-plots", "--quiet"]) == 0
     c = SimulationResult.read_csv(tmp_path / "c" / "results.csv")

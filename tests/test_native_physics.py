@@ -156,6 +156,7 @@ def test_fmu_slaves_leave_fmpy_logger_proxy_on_a_live_callback(seed_vehicle_fmu)
     from fmpy.fmi2 import fmi2Error
 
     from vbfmu.cosim.slave import FmuSlave
+    from vbfmu.errors import FmuCallError
 
     sc, path = seed_vehicle_fmu
     keep = FmuSlave(path, "keep")
@@ -166,7 +167,7 @@ def test_fmu_slaves_leave_fmpy_logger_proxy_on_a_live_callback(seed_vehicle_fmu)
             del s
             gc.collect()
         keep.setup(0.0, {"m": -1.0})
-        with pytest.raises(Exception):
+        with pytest.raises(FmuCallError):
             keep.exit_initialization()              # logs through the proxy: no crash
         msgs = [m for st, m in keep._log if st >= fmi2Error]
         assert any("parameter m = -1.0 must be > 0" in m for m in msgs), keep._log

@@ -174,7 +174,8 @@ def test_a_type_registered_in_a_test_runs_through_schema_solvers_and_fmus(truck,
     mono = solve_monolithic(sc, exp.monolithic)
     assert mono.success, mono.message
     fmus = ensure_fmus(sc, tmp_path / "fmus", step=exp.master.step)
-    assert fmus["vehicle"].name == "vehicle_truck3_test.fmu"
+    # the default backend: native when a C compiler is installed (no hand-written code)
+    assert fmus["vehicle"].name in ("vehicle_truck3_test.fmu", "vehicle_truck3_test_native.fmu")
     cos = run_cosim(sc, exp.master, fmus=fmus, progress=False)
     assert cos.success, cos.message
     err = cos.compare(mono)

@@ -1,8 +1,10 @@
-"""``vbfmu build [EXPERIMENT.yaml] [--out fmus]``: build the FMUs an experiment needs.
+"""``vbfmu build [EXPERIMENT.yaml] [--out fmus] [--backend native|pythonfmu]``: build the
+FMUs an experiment needs.
 
 Writes ``<out>/vehicle_<type>.fmu`` and, with a bridge,
-``<out>/bridge_<support>_<basis>_n<modes>_nc<contacts>.fmu``; FMUs that are up to date
-(same model and physics sources, same structural choices) are reused.
+``<out>/bridge_<support>_<basis>_n<modes>_nc<contacts>.fmu`` (native FMUs:
+``..._native.fmu``); FMUs that are up to date (same model and physics sources, same
+structural choices) are reused.
 """
 
 from __future__ import annotations
@@ -17,13 +19,14 @@ SEED_EXPERIMENT = Path(__file__).resolve().parents[2] / "experiments" / "seed_br
 def register(subparsers) -> None:
     p = subparsers.add_parser(
         "build",
-        help="build the car and bridge FMUs of an experiment (pythonfmu)",
+        help="build the car and bridge FMUs of an experiment (native or pythonfmu)",
         description=(
             "Build the FMI 2.0 co-simulation FMUs of an experiment: the vehicle and, if the "
             "experiment has one, the bridge (structural choices - vehicle type, number of "
             "modes, support, basis, number of contacts - go into the file name). An FMU "
             "whose model, bundled physics and structure are unchanged is reused unless "
-            "--force. The FMUs need only Python with numpy at run time."
+            "--force. Native FMUs (C) need nothing at run time; pythonfmu FMUs need Python "
+            "with numpy."
         ),
         epilog="example: vbfmu build experiments/seed_bridge.yaml --out fmus",
     )
@@ -31,6 +34,10 @@ def register(subparsers) -> None:
                    help=f"experiment YAML file (default: {SEED_EXPERIMENT.name})")
     p.add_argument("--out", default="fmus", metavar="DIR", help="output folder (default: fmus)")
     p.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    p.add_argument("--backend", default=None, choices=("auto", "native", "pythonfmu"),
+                   help="FMU backend (default: the experiment's fmu.backend, 'auto': native "
+                        "when a C compiler is installed, else pythonfmu); native FMUs are "
+                        "named <name>_native.fmu")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,7 +50,13 @@ def run(args: argparse.Namespace) -> int:
     sc = build_scenario(exp)
     out = Path(args.out)
     before = {p: fmu_key(p) for p in out.glob("*.fmu")} if out.is_dir() else {}
-    fmus = ensure_fmus(sc, out, force=args.force, step=exp.master.step)
+    backend = args.backend or exp.fmu.backend
+    if backend == "inprocess":
+        from ..errors import ConfigError
+
+        raise ConfigError("fmu.backend 'inprocess' builds no FMU files; use --backend",
+                          exp.source, "fmu.backend")
+    fmus = ensure_fmus(sc, out, force=args.force, step=exp.master.step, backend=backend)
     for role, path in fmus.items():
         if path is None:
             continue

@@ -36,6 +36,11 @@ def register(subparsers) -> None:
                    help="monolithic: absolute tolerance (default monolithic.atol)")
     p.add_argument("--method", default=None, choices=("DOP853", "RK45", "Radau", "LSODA"),
                    help="monolithic: integration method (default monolithic.method)")
+    p.add_argument("--fmu-dir", metavar="DIR", default="fmus",
+                   help="cosim: folder where the FMUs are built and cached (default: fmus)")
+    p.add_argument("--backend", default=None,
+                   choices=("auto", "native", "pythonfmu", "inprocess"),
+                   help="cosim: FMU backend (default: the experiment's fmu.backend)")
     p.add_argument("--no-plots", action="store_true", help="skip figures and GIF")
     p.add_argument("--quiet", action="store_true", help="no progress and no report")
 
@@ -52,6 +57,9 @@ def run(args: argparse.Namespace) -> int:
     if solver == "monolithic":
         from ..monolithic import solve_monolithic
 
+        if args.backend is not None:
+            raise ConfigError("--backend applies to --solver cosim only", exp.source,
+                              "solver")
         result = solve_monolithic(scenario, exp.monolithic, rtol=args.rtol, atol=args.atol,
                                   method=args.method)
     else:
@@ -63,7 +71,8 @@ def run(args: argparse.Namespace) -> int:
         except ImportError as exc:
             raise VbfmuError(f"co-simulation solver not available ({exc}); "
                              "use --solver monolithic") from None
-        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None)
+        result = run_cosim(scenario, exp.master, progress=False if args.quiet else None,
+                           backend=args.backend or exp.fmu.backend, fmu_dir=args.fmu_dir)
 
     out = Path(args.out) if args.out else Path("results") / scenario.name
     paths = write_run(result, scenario, out, plots=not args.no_plots)

@@ -31,7 +31,7 @@ __all__ = ["ALGORITHMS", "Algorithm", "FmuSlave", "Master", "MasterSettings", "S
 
 
 def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
-               backend: str = "pythonfmu", step: float | None = None):
+               backend: str = "auto", step: float | None = None):
     """Instantiate the vehicle and ground slaves of ``scenario`` on ``stack``.
 
     Parameters
@@ -44,7 +44,8 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     fmus : dict, optional
         ``{"vehicle": path, "bridge" | "road": path}`` to use instead of building.
     backend : str
-        An FMU backend of :data:`vbfmu.fmu.BACKENDS`, or ``"inprocess"``: the same models
+        An FMU backend of :data:`vbfmu.fmu.BACKENDS`, ``"auto"`` (native when a C
+        compiler is installed, else pythonfmu), or ``"inprocess"``: the same models
         driven in this process without FMU packaging (:mod:`vbfmu.cosim.inprocess`).
     step : float, optional
         Communication step [s] written as the FMUs' DefaultExperiment.
@@ -80,7 +81,7 @@ def open_units(scenario, stack: contextlib.ExitStack, fmu_dir="fmus", fmus=None,
     return vehicle, ground, vstart, gstart
 
 
-def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str = "pythonfmu",
+def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str = "auto",
               fmu_dir="fmus", fmus=None, progress=None, wrap=None):
     """Run ``scenario`` by co-simulation of its vehicle and bridge FMUs.
 
@@ -95,8 +96,10 @@ def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str 
         FMU files to use instead of building: ``{"vehicle": path, "bridge": path}``, or
         ``{"vehicle": path, "road": path}`` on a rigid road.
     backend : str
-        FMU backend (:data:`vbfmu.fmu.BACKENDS`), or ``"inprocess"`` for the same models
-        without FMU packaging.
+        FMU backend (:data:`vbfmu.fmu.BACKENDS`: ``"native"``, ``"pythonfmu"``),
+        ``"auto"`` (native when a C compiler is installed, else pythonfmu), or
+        ``"inprocess"`` for the same models without FMU packaging. The run's
+        ``info["backend"]`` records the one used, ``info["fmus"]`` the files.
     settings : MasterSettings, optional
         Master settings (default: ``MasterSettings()``; an experiment's are
         ``exp.master``).
@@ -121,6 +124,10 @@ def run_cosim(scenario, settings: MasterSettings | None = None, *, backend: str 
     """
     if settings is None:
         settings = MasterSettings()
+    if fmus is None and backend != "inprocess":
+        from ..fmu import resolve_backend
+
+        backend = resolve_backend(backend)
     with contextlib.ExitStack() as stack:
         vehicle, ground, vstart, gstart = open_units(scenario, stack, fmu_dir, fmus, backend,
                                                      settings.step)

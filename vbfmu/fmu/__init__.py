@@ -2,14 +2,15 @@
 
 Public API::
 
-    ensure_fmus(scenario, out_dir="fmus", force=False, backend="pythonfmu", step=None,
+    ensure_fmus(scenario, out_dir="fmus", force=False, backend="auto", step=None,
                 exact=True) -> {"vehicle": Path, "bridge" | "road": Path}
     ensure_fmu(spec, out_dir, ...) -> Path
     vehicle_start_values(scenario), bridge_start_values(scenario) -> {name: value}
 
 Each FMU is described by an :class:`~vbfmu.fmu.specs.FmuSpec` (model kind, file name,
-structure); a backend (:data:`BACKENDS`) turns a spec into an FMU file. See
-docs/fmu-interface.md for the variables.
+structure); a backend (:data:`BACKENDS`: ``pythonfmu``, ``native``) turns a spec into an
+FMU file; ``backend="auto"`` picks native when a C compiler is installed. See
+docs/fmu-interface.md for the variables and the backends.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from .build import build_pythonfmu, cache_key, fmu_key, fmu_keys
+from .native.build import build_native
 from .specs import (
     FmuSpec,
     bridge_spec,
@@ -30,11 +32,34 @@ from .specs import (
 )
 
 #: backend name -> builder ``(spec, dest, key, structural_key) -> Path``
-BACKENDS = {"pythonfmu": build_pythonfmu}
+BACKENDS = {"pythonfmu": build_pythonfmu, "native": build_native}
+#: what ``backend="auto"`` (the default) means: see :func:`resolve_backend`
+AUTO = "auto"
 
-__all__ = ["BACKENDS", "FmuSpec", "bridge_spec", "bridge_start_values", "cache_key",
-           "ensure_fmu", "ensure_fmus", "fmu_key", "road_spec", "scenario_specs",
-           "vehicle_spec", "vehicle_start_values"]
+
+def resolve_backend(backend: str | None = AUTO) -> str:
+    """The backend ``backend`` names: ``"auto"`` (or None) is ``"native"`` when a C
+    compiler is installed (FMUs that need nothing at run time and step ~20x faster),
+    else ``"pythonfmu"``; any other name is returned as it is."""
+    if backend is None or backend == AUTO:
+        from .native.generate import c_compiler
+
+        return "native" if c_compiler() is not None else "pythonfmu"
+    return backend
+
+
+def fmu_file_name(spec: FmuSpec, backend: str) -> str:
+    """The file of ``spec`` built by ``backend``: ``vehicle_rigid_2dof.fmu`` (pythonfmu),
+    ``vehicle_rigid_2dof_native.fmu`` (native), so both can share one folder."""
+    if backend == "native":
+        from .native.build import file_name
+
+        return file_name(spec)
+    return spec.file_name
+
+__all__ = ["AUTO", "BACKENDS", "FmuSpec", "bridge_spec", "bridge_start_values", "cache_key",
+           "ensure_fmu", "ensure_fmus", "fmu_file_name", "fmu_key", "resolve_backend",
+           "road_spec", "scenario_specs", "vehicle_spec", "vehicle_start_values"]
 
 
 def _builder(backend: str):
@@ -46,7 +71,7 @@ def _builder(backend: str):
 
 
 def ensure_fmu(spec: FmuSpec, out_dir="fmus", force: bool = False,
-               backend: str = "pythonfmu", exact: bool = True) -> Path:
+               backend: str = AUTO, exact: bool = True) -> Path:
     """The FMU of ``spec`` in ``out_dir``, built unless an up-to-date one is there.
 
     Parameters
@@ -57,14 +82,15 @@ def ensure_fmu(spec: FmuSpec, out_dir="fmus", force: bool = False,
     force : bool
         Rebuild even if an up-to-date FMU exists.
     backend : str
-        A key of :data:`BACKENDS`.
+        A key of :data:`BACKENDS`, or ``"auto"`` (:func:`resolve_backend`).
     exact : bool
         An FMU counts as up to date only if its start values and DefaultExperiment are
         the spec's too (what another tool sees). ``False``: the structure and code alone
         decide (enough when the master sets every start value itself, as in studies).
     """
+    backend = resolve_backend(backend)
     build = _builder(backend)
-    path = Path(out_dir) / spec.file_name
+    path = Path(out_dir) / fmu_file_name(spec, backend)
     key = cache_key(spec, backend=backend)
     skey = cache_key(spec, backend=backend, exact=False)
     if not force and path.is_file():
@@ -74,7 +100,7 @@ def ensure_fmu(spec: FmuSpec, out_dir="fmus", force: bool = False,
     return build(spec, path, key=key, structural_key=skey)
 
 
-def ensure_fmus(scenario, out_dir="fmus", force: bool = False, backend: str = "pythonfmu",
+def ensure_fmus(scenario, out_dir="fmus", force: bool = False, backend: str = AUTO,
                 step: float | None = None, exact: bool = True) -> dict[str, Path]:
     """Every FMU a co-simulation of ``scenario`` needs, building only what is missing or
     out of date (:func:`ensure_fmu`).

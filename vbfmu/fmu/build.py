@@ -80,11 +80,23 @@ def _hash(sources: dict[str, str]) -> str:
     return h.hexdigest()
 
 
+def key_sources(spec: FmuSpec, backend: str = "pythonfmu") -> dict[str, str]:
+    """Every source an FMU of ``backend`` is made from: the model code (also the native
+    generator's input) and, for the native backend, its C runtime, generator and
+    compiler."""
+    sources = bundle_sources(spec)
+    if backend == "native":
+        from .native.build import native_sources
+
+        sources = {**sources, **native_sources()}
+    return sources
+
+
 def cache_key(spec: FmuSpec, sources: dict[str, str] | None = None,
               backend: str = "pythonfmu", exact: bool = True) -> str:
-    """Cache key of an FMU: sources, structure (start values and DefaultExperiment only
-    with ``exact``), backend and builder versions."""
-    sources = bundle_sources(spec) if sources is None else sources
+    """Cache key of an FMU: sources (:func:`key_sources`), structure (start values and
+    DefaultExperiment only with ``exact``), backend and builder versions."""
+    sources = key_sources(spec, backend) if sources is None else sources
     structure = dict(spec.structure)
     if not exact:
         structure.pop("start", None)

@@ -6,9 +6,10 @@ start values, bounds and ModelStructure are the same by construction; only the
 capability flags differ (:class:`Capabilities`).
 
 ModelStructure: every output is listed under ``Outputs`` with the inputs it depends on
-directly, and under ``InitialUnknowns`` with those inputs plus the parameters (the knowns
-it is computed from in initialization mode): without them a host assumes every output
-depends on every input and solves spurious algebraic loops at initialization.
+directly, and under ``InitialUnknowns`` with the knowns (inputs, parameters) it is
+computed from in initialization mode (:func:`initial_dependencies`): without them a host
+assumes every output depends on every input and solves spurious algebraic loops at
+initialization.
 """
 
 from __future__ import annotations
@@ -43,6 +44,53 @@ class Capabilities:
     can_interpolate_inputs: bool = False
     max_output_derivative_order: int = 0
     source_files: tuple[str, ...] = ()
+    #: the binary allocates through the host's allocateMemory/freeMemory (native C)
+    uses_memory_callbacks: bool = False
+
+
+def initial_dependencies(model) -> dict[str, list[str]]:
+    """Output name -> the knowns (inputs, parameters) it depends on in initialization mode.
+
+    Before initialization the models compute their outputs from the start values: a
+    vehicle's DOFs are their start parameters ``<dof>_0``, ``<dof>_dot_0``; its contact
+    speeds are ``speed``, its positions ``x_ref0 + offset_j + speed t`` (the offsets
+    follow the type's parameters); its forces the tyre law of the inputs and every
+    parameter. The bridge starts at rest (q, qd, w_mid are 0): under each contact only
+    the deck road (``x_j``, ``v_j``) and, for ``der_wd_j``, the modal accelerations the
+    contact forces cause (``L``, ``rho``, ``EI``, every ``x``, ``F``) are seen. Any other
+    model: its direct dependencies plus every parameter.
+    """
+    names = {v.name for v in model.variables}
+    params = [v.name for v in model.variables if v.causality == "parameter"]
+    outs = [v for v in model.variables if v.causality == "output"]
+    kind = getattr(model, "kind", "")
+    deps = {}
+    for v in outs:
+        d = list(v.depends_on) + params
+        if kind == "vehicle":
+            dofs = list(model.dofs)
+            if v.name in dofs or (v.name.endswith("_dot") and v.name[:-4] in dofs):
+                d = [f"{v.name}_0"]
+            elif v.name.startswith("v_"):
+                d = ["speed"]
+            elif v.name.startswith("x_"):
+                d = [p.name for p in model.type_params] + ["speed", "x_ref0"]
+        elif kind == "bridge":
+            j = v.name.rsplit("_", 1)[-1]
+            road = ([f"x_{j}"] if v.name.startswith("w_") else [f"x_{j}", f"v_{j}"]) \
+                if getattr(model, "road", None) is not None else []
+            if v.name.startswith("der_wd_"):
+                nc = model.nc
+                d = road + ["L", "rho", "EI"] + [f"{p}_{i}" for p in ("x", "F")
+                                                 for i in range(1, nc + 1)]
+            elif v.name.startswith(("w_", "wd_", "der_w_")) and v.name != "w_mid":
+                d = road
+            else:
+                d = []
+        elif kind == "road":
+            d = list(v.depends_on)
+        deps[v.name] = [x for x in dict.fromkeys(d) if x in names]
+    return deps
 
 
 def _fmt(v) -> str:
@@ -85,7 +133,7 @@ def model_description(model, *, model_identifier: str, guid: str, description: s
         "canInterpolateInputs": _fmt(caps.can_interpolate_inputs),
         "maxOutputDerivativeOrder": str(int(caps.max_output_derivative_order)),
         "canRunAsynchronuously": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canNotUseMemoryManagementFunctions": "true",
+        "canNotUseMemoryManagementFunctions": _fmt(not caps.uses_memory_callbacks),
         "canGetAndSetFMUstate": "true", "canSerializeFMUstate": "true",
         "providesDirectionalDerivative": "false"})
     if caps.source_files:
@@ -133,7 +181,7 @@ def model_description(model, *, model_identifier: str, guid: str, description: s
                     t["max"] = _fmt(hi)
         ET.SubElement(sv, var.type, t)
     index = {v.name: i + 1 for i, v in enumerate(model.variables)}
-    params = [index[v.name] for v in model.params]
+    initial = initial_dependencies(model)
     ms = ET.SubElement(root, "ModelStructure")
     outs = [v for v in model.variables if v.causality == "output"]
     if outs:
@@ -144,7 +192,7 @@ def model_description(model, *, model_identifier: str, guid: str, description: s
                           dependencies=" ".join(map(str, deps)))
         ie = ET.SubElement(ms, "InitialUnknowns")
         for v in outs:
-            deps = sorted({index[n] for n in v.depends_on} | set(params))
+            deps = sorted(index[n] for n in initial[v.name])
             ET.SubElement(ie, "Unknown", index=str(index[v.name]),
                           dependencies=" ".join(map(str, deps)))
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")

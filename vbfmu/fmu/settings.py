@@ -14,7 +14,7 @@ RUNTIME_BACKENDS = ("inprocess",)
 def _registered_backend(name: str) -> str:
     from . import BACKENDS
 
-    allowed = sorted(BACKENDS) + list(RUNTIME_BACKENDS)
+    allowed = ["auto", *sorted(BACKENDS), *RUNTIME_BACKENDS]
     if name not in allowed:
         raise ValueError(f"unknown FMU backend {name!r}; allowed: {', '.join(allowed)}")
     return name
@@ -27,9 +27,12 @@ class FmuSettings:
     Parameters
     ----------
     backend : str
-        A key of :data:`vbfmu.fmu.BACKENDS` (``"pythonfmu"``), or ``"inprocess"`` (the
-        FMU models driven in this process, no FMU files).
+        ``"auto"`` (default: ``"native"`` when a C compiler is installed, else
+        ``"pythonfmu"``), a key of :data:`vbfmu.fmu.BACKENDS` (``"native"``,
+        ``"pythonfmu"``), or ``"inprocess"`` (the FMU models driven in this process, no
+        FMU files).
     """
 
     backend: Annotated[str, Strict(), AfterValidator(_registered_backend), Field(
-        description="FMU backend (vbfmu.fmu.BACKENDS) or 'inprocess'")] = "pythonfmu"
+        description="FMU backend: auto (native if a C compiler is installed, else "
+                    "pythonfmu), native, pythonfmu, or inprocess")] = "auto"

@@ -1,152 +1,182 @@
-"""From a scenario (or an FMU structure) to a cached native FMU.
+"""The native backend: an :class:`~vbfmu.fmu.specs.FmuSpec` -> a C FMU, cached like the
+pythonfmu backend.
 
-The structures are those of the pythonfmu build (:mod:`vbfmu.fmu.structure`), so both
-backends are built for the same thing; the generator's inputs (variable table, unit data)
-come from :mod:`._standin` until the model registry provides them.
+Everything comes from the spec, nothing is written for C by hand:
 
-Files: ``<out_dir>/<pythonfmu file stem>_native.fmu`` (``vehicle_rigid_2dof_native.fmu``,
-...), model identifiers as the pythonfmu FMUs'. An FMU is rebuilt only when its cache key
-(structure, generator and runtime sources, compiler) differs from the one stored in it.
+* the variable table: ``spec.model().variables`` (the FMU model both backends and the
+  in-process slaves run; value reference = position);
+* a vehicle's matrices: its registry entry (``VEHICLES[spec.vehicle_type]``, for its
+  structure), flattened by :func:`vbfmu.fmu.codegen.vehicle_expressions` and printed as C;
+* the bridge's basis, contacts and deck road, and the road's profile: the structure;
+* the modelDescription: :func:`vbfmu.fmu.model_description.model_description`, the one
+  generator (capabilities: ``canInterpolateInputs``, ``maxOutputDerivativeOrder="2"``,
+  ``<SourceFiles>``, memory through the host's callbacks).
+
+The FMU carries ``resources/vbfmu_structure.json`` (the structure with its cache keys,
+data only) so :func:`vbfmu.fmu.build.fmu_keys` and the cache work as for pythonfmu.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-import os
-import zipfile
+import uuid
 from pathlib import Path
 
-from . import _standin
-from .generate import C_DIR, GENERATOR_VERSION, RUNTIME_FILES, build_fmu
+from ...errors import FmuCallError
+from ..specs import FmuSpec
+from . import generate
+from .generate import (
+    C_DIR,
+    GENERATOR_VERSION,
+    RUNTIME_FILES,
+    SOURCE_FILES,
+    BridgeUnit,
+    NativeBuildError,
+    RoadUnit,
+    VehicleUnit,
+)
 
-KEY_FILE = "resources/vbfmu_native.json"
-
-#: the native kernels exist for these vehicle types (more when the registry lands)
-NATIVE_VEHICLES = tuple(sorted(_standin.VEHICLES))
-
-
-def native_inputs(structure: dict):
-    """The generator's inputs for an FMU structure of :mod:`vbfmu.fmu.structure`.
-
-    Returns
-    -------
-    model_identifier : str
-    variables : list of generate.Variable
-    unit : generate.VehicleUnit, BridgeUnit or RoadUnit
-    """
-    from vbfmu.fmu.registry import BRIDGE_MODEL, ROAD_MODEL, VEHICLE_MODELS
-
-    kind = structure.get("kind")
-    if kind == "vehicle":
-        vtype = structure["vehicle_type"]
-        if vtype not in _standin.VEHICLES:
-            raise ValueError(f"vehicle type {vtype!r} has no native FMU yet; native: "
-                             f"{list(NATIVE_VEHICLES)}")
-        unit = _standin.vehicle_unit(vtype)
-        if list(unit.dofs) != list(structure["dofs"]) or list(unit.contacts) != list(
-                structure["contacts"]):
-            raise ValueError(f"vehicle {vtype}: stand-in DOFs/contacts {unit.dofs}/"
-                             f"{unit.contacts} differ from the structure's")
-        stem = VEHICLE_MODELS[vtype]
-    elif kind == "bridge":
-        unit, stem = _standin.bridge_unit(structure), BRIDGE_MODEL
-    elif kind == "road":
-        unit, stem = _standin.road_unit(structure), ROAD_MODEL
-    else:
-        raise ValueError(f"unknown FMU kind {kind!r}")
-    variables = _standin.pythonfmu_variables(stem, structure)
-    return structure["model_identifier"], variables, unit
+#: the structure file (as the pythonfmu backend's), data only
+STRUCTURE_FILE = "vbfmu_structure.json"
+#: the file name suffix of native FMUs (``vehicle_rigid_2dof_native.fmu``)
+SUFFIX = "_native"
 
 
-def native_key(structure: dict) -> str:
-    """Cache key of a native FMU: the structure, the generator and the runtime sources."""
-    h = hashlib.sha256()
-    h.update(json.dumps({k: v for k, v in structure.items() if k != "key"},
-                        sort_keys=True).encode())
-    h.update(GENERATOR_VERSION.encode())
-    for f in RUNTIME_FILES + ("../generate.py", "../_standin.py"):
+def unit_of(spec: FmuSpec):
+    """The kernel data of ``spec``: :class:`VehicleUnit`, :class:`BridgeUnit` or
+    :class:`RoadUnit`."""
+    st = spec.structure
+    if spec.kind == "vehicle":
+        from ...vehicles import VEHICLES
+        from ..codegen import vehicle_expressions
+
+        vt = VEHICLES[spec.vehicle_type]
+        return VehicleUnit(vt.name, vehicle_expressions(vt, spec.vehicle_structure))
+    if spec.kind == "bridge":
+        return BridgeUnit(int(st["n"]), int(st["nc"]), st["support"], st["basis"],
+                          st.get("road"))
+    if spec.kind == "road":
+        return RoadUnit(int(st["nc"]), st.get("road") or {"profile": "flat"})
+    raise NativeBuildError(f"unknown FMU kind {spec.kind!r}")
+
+
+def native_sources() -> dict[str, str]:
+    """What a native FMU is generated and compiled from, besides the model code the
+    pythonfmu key already covers: the C runtime, this package's generator, the compiler
+    and whether win64 is built (for the cache key)."""
+    src = {f"native/c/{f}": (C_DIR / f).read_text() for f in RUNTIME_FILES}
+    here = Path(__file__).resolve().parent
+    for f in ("generate.py", "build.py"):
+        src[f"native/{f}"] = (here / f).read_text()
+    cc = generate.c_compiler()
+    src["native/compiler"] = generate.compiler_id(cc) if cc else "none"
+    src["native/win64"] = str(generate.want_win64())
+    src["native/version"] = GENERATOR_VERSION
+    return src
+
+
+def file_name(spec: FmuSpec) -> str:
+    """``vehicle_rigid_2dof.fmu`` -> ``vehicle_rigid_2dof_native.fmu``: both backends'
+    FMUs of one scenario can sit in one folder."""
+    stem = spec.file_name[:-4] if spec.file_name.endswith(".fmu") else spec.file_name
+    return f"{stem}{SUFFIX}.fmu"
+
+
+def _guid(model_c: str) -> str:
+    """Deterministic: the same table, unit data and runtime give the same GUID."""
+    h = hashlib.sha256(GENERATOR_VERSION.encode() + model_c.encode())
+    for f in RUNTIME_FILES:
         h.update((C_DIR / f).read_bytes())
-    return h.hexdigest()
+    return "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
 
 
-def build_native_fmu(structure: dict, dest, **options) -> Path:
-    """Build the native FMU of ``structure`` into ``dest`` (options: see
-    :func:`generate.build_fmu`, e.g. ``win64=False``)."""
-    mid, variables, unit = native_inputs(structure)
-    path = build_fmu(dest, mid, variables, unit,
-                     description=structure.get("description", ""),
-                     default_experiment=structure.get("default_experiment"),
-                     version=native_key(structure)[:12], **options)
-    _store_key(path, native_key(structure))
-    return path
+def build_native(spec: FmuSpec, dest, key: str | None = None,
+                 structural_key: str | None = None, *, exposed=None,
+                 win64: bool | None = None) -> Path:
+    """Build ``spec`` as a native FMU into the file ``dest`` (atomically).
 
+    Parameters
+    ----------
+    spec : FmuSpec
+    dest : path-like
+    key, structural_key : str, optional
+        Cache keys stored in the FMU (default: computed, :func:`vbfmu.fmu.build.cache_key`).
+    exposed : iterable of str, optional
+        Variables that get a value reference (default: all). Rate inputs may be left out:
+        the host then passes rates with fmi2SetRealInputDerivatives (value references are
+        the positions among the exposed variables).
+    win64 : bool, optional
+        Also cross-compile for Windows (default :func:`generate.want_win64`).
 
-def _store_key(path: Path, key: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.key")
-    with zipfile.ZipFile(path) as zin, zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zout:
-        for item in zin.infolist():
-            zout.writestr(item, zin.read(item.filename))
-        zout.writestr(KEY_FILE, json.dumps({"key": key}))
-    os.replace(tmp, path)
+    Raises
+    ------
+    FmuCallError
+        Generation, compilation or fmpy's validation failed (no C compiler, ...).
+    """
+    from ..build import cache_key, documentation
+    from ..model_description import Capabilities, model_description
 
-
-def stored_key(path) -> str | None:
-    """The cache key stored in a native FMU (None if missing or unreadable)."""
+    dest = Path(dest)
     try:
-        with zipfile.ZipFile(path) as z:
-            return json.loads(z.read(KEY_FILE)).get("key")
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
-        return None
+        model = spec.model()
+        unit = unit_of(spec)
+        variables = list(model.variables)
+        mid = spec.structure["model_identifier"]
+        key = key or cache_key(spec, backend="native")
+        skey = structural_key or cache_key(spec, backend="native", exact=False)
+        shown = None if exposed is None else [v.name for v in variables
+                                              if v.name in set(exposed)]
+        model_c = generate.generate_model_c(mid, "{GUID}", variables, unit, exposed=shown)
+        guid = _guid(model_c)
+        model_c = model_c.replace('"{GUID}"', generate._cstr(guid), 1)
+        md_model = model if shown is None else _Shown(model, shown)
+        xml = model_description(
+            md_model, model_identifier=mid, guid=guid,
+            description=spec.structure.get("description", ""),
+            default_experiment=spec.structure.get("default_experiment"),
+            generation_tool=f"vbfmu native (generator {GENERATOR_VERSION})",
+            version=key[:12],
+            caps=Capabilities(can_interpolate_inputs=True, max_output_derivative_order=2,
+                              source_files=SOURCE_FILES, uses_memory_callbacks=True))
+        structure = dict(spec.structure, key=key, structural_key=skey, backend="native")
+        generate.package(
+            dest, mid, model_c, xml, documentation=documentation(spec, "native"),
+            resources={STRUCTURE_FILE: json.dumps(structure, indent=1,
+                                                  sort_keys=True).encode()},
+            win64=win64)
+    except NativeBuildError as exc:
+        raise FmuCallError(dest.name, "native build", str(exc)) from exc
+    return dest
 
 
-def _ensure(structure: dict, path: Path, force: bool, **options) -> Path:
-    if not force and path.is_file() and stored_key(path) == native_key(structure):
-        return path
-    return build_native_fmu(structure, path, **options)
+class _Shown:
+    """A model seen through a subset of its variables (what the modelDescription lists):
+    an output that depends on a hidden rate input depends on the input it is the rate of
+    (the host sets that rate through fmi2SetRealInputDerivatives of that input)."""
 
+    def __init__(self, model, names):
+        import dataclasses
 
-def native_fmu_name(pythonfmu_name: str) -> str:
-    """``vehicle_rigid_2dof.fmu`` -> ``vehicle_rigid_2dof_native.fmu``."""
-    return pythonfmu_name[:-4] + "_native.fmu"
+        keep = set(names)
+        base = {v.name: v.derivative_of[0] for v in model.variables
+                if v.derivative_of is not None}
 
+        def visible(d):
+            while d not in keep and d in base:
+                d = base[d]
+            return d
 
-def ensure_native_vehicle_fmu(scenario, out_dir="fmus", force: bool = False,
-                              **options) -> Path:
-    """The scenario's native vehicle FMU, built unless an up-to-date one exists."""
-    from vbfmu.fmu.build import vehicle_fmu_name
-    from vbfmu.fmu.structure import vehicle_structure
+        def shown(v):
+            if v.causality != "output":
+                return v
+            deps = tuple(dict.fromkeys(visible(d) for d in v.depends_on))
+            return dataclasses.replace(v, depends_on=deps)
 
-    structure, _ = vehicle_structure(scenario)
-    return _ensure(structure, Path(out_dir) / native_fmu_name(vehicle_fmu_name(scenario)),
-                   force, **options)
+        self._model = model
+        self.variables = [shown(v) for v in model.variables if v.name in keep]
+        self.params = [v for v in self.variables if v.causality == "parameter"]
+        self.outputs_ = [v for v in self.variables if v.causality == "output"]
 
-
-def ensure_native_bridge_fmu(scenario, out_dir="fmus", force: bool = False,
-                             **options) -> Path | None:
-    """The scenario's native bridge FMU (None without a bridge)."""
-    from vbfmu.fmu.build import bridge_fmu_name
-    from vbfmu.fmu.structure import bridge_structure
-
-    if scenario.bridge is None:
-        return None
-    structure, _ = bridge_structure(scenario)
-    return _ensure(structure, Path(out_dir) / native_fmu_name(bridge_fmu_name(scenario)),
-                   force, **options)
-
-
-def ensure_native_road_fmu(scenario, out_dir="fmus", force: bool = False,
-                           **options) -> Path:
-    """The scenario's native rigid-road FMU (its profile, or flat)."""
-    from vbfmu.fmu.build import road_fmu_name
-    from vbfmu.fmu.structure import road_structure
-
-    structure, _ = road_structure(scenario)
-    return _ensure(structure, Path(out_dir) / native_fmu_name(road_fmu_name(scenario)),
-                   force, **options)
-
-
-def ensure_native_fmus(scenario, out_dir="fmus", force: bool = False, **options) -> dict:
-    """``{"vehicle": Path, "bridge": Path or None}`` as :func:`vbfmu.fmu.ensure_fmus`."""
-    return {"vehicle": ensure_native_vehicle_fmu(scenario, out_dir, force, **options),
-            "bridge": ensure_native_bridge_fmu(scenario, out_dir, force, **options)}
+    def __getattr__(self, name):
+        return getattr(self._model, name)

@@ -2,19 +2,23 @@
 
 A native FMU is the C runtime in ``c/`` (the generic FMI 2.0 layer, the vehicle, bridge and
 road kernels, the linear algebra) plus one generated ``model.c`` holding the variable table
-and the unit data. Everything this module needs is explicit:
+and the unit data. Its inputs are those of every vbfmu FMU, nothing written for C:
 
-* ``variables``: the variable table (:class:`Variable`, value references as the pythonfmu
-  FMU numbers them, start values, units, descriptions, direct dependencies, bounds);
-* ``unit``: what the kernel needs, :class:`VehicleUnit` (sympy expressions of the
-  matrices in the physical parameter symbols: printed as C, no vehicle is hand-written),
-  :class:`BridgeUnit` or :class:`RoadUnit`.
+* ``variables``: the FMU model's variable table (:attr:`vbfmu.fmu.core.base.FmuModel
+  .variables`; value reference = position), with each input's ``derivative_of`` (what
+  fmi2SetRealInputDerivatives writes) and each parameter's :class:`~vbfmu.physics.params
+  .Param` (the bounds checked at initialization, in the words of the Python model);
+* ``unit``: what the kernel needs: :class:`VehicleUnit` (the vehicle type's definition as
+  the CSE-reduced sympy expressions of :func:`vbfmu.fmu.codegen.vehicle_expressions`,
+  printed as C), :class:`BridgeUnit` (basis, contacts, the deck's road profile; for the
+  cosine basis the exact eigenpairs of :func:`vbfmu.physics.basis.cosine_secular_modes`,
+  tabulated) or :class:`RoadUnit`.
 
-``build_fmu(dest, model_identifier, variables, unit, ...)`` writes ``modelDescription.xml``
-(the same variables and ModelStructure as the pythonfmu FMU, plus
-``canInterpolateInputs``, ``maxOutputDerivativeOrder="2"`` and ``<SourceFiles>``), compiles
-``binaries/linux64/<id>.so`` (and ``binaries/win64/<id>.dll`` when a MinGW cross compiler
-is installed), ships ``sources/`` and ``documentation/index.html`` and zips atomically.
+:func:`package` compiles ``binaries/linux64/<id>.so`` (and ``binaries/win64/<id>.dll``
+when a MinGW cross compiler is installed and asked for), ships ``sources/`` (listed in the
+modelDescription's ``<SourceFiles>``) and ``documentation/index.html`` and zips
+atomically; the modelDescription itself comes from :mod:`vbfmu.fmu.model_description`,
+the generator both backends share.
 """
 
 from __future__ import annotations
@@ -28,12 +32,9 @@ import re
 import shutil
 import subprocess
 import tempfile
-import uuid
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from xml.dom.minidom import parseString
-from xml.etree import ElementTree as ET
 
 C_DIR = Path(__file__).resolve().parent / "c"
 #: runtime sources compiled into every native FMU (model.c is generated)
@@ -42,19 +43,13 @@ RUNTIME_SOURCES = ("vbfmu_fmi2.c", "vbfmu_linalg.c", "vbfmu_vehicle.c", "vbfmu_b
 RUNTIME_FILES = RUNTIME_SOURCES + ("vbfmu_model.h", "vbfmu_runtime.h", "fmi2Functions.h",
                                    "fmi2FunctionTypes.h", "fmi2TypesPlatform.h",
                                    "LICENSE-FMI-headers.txt")
-#: bump when the generated code or the build changes (part of the GUID and cache key)
-GENERATOR_VERSION = "1"
+#: every C source of an FMU, as listed in <SourceFiles>
+SOURCE_FILES = RUNTIME_SOURCES + ("model.c",)
+#: bump when the generated code or the build changes (part of the cache key)
+GENERATOR_VERSION = "2"
 MINGW = "x86_64-w64-mingw32-gcc"
 #: DLLs a Windows binary may import (the system and the C runtime)
 WIN_SYSTEM_DLLS = re.compile(r"^(kernel32|msvcrt|ucrtbase|api-ms-win-[\w-]+)\.dll$", re.I)
-
-LOG_CATEGORIES = (
-    ("logStatusWarning", "Log messages with fmi2Warning status."),
-    ("logStatusDiscard", "Log messages with fmi2Discard status."),
-    ("logStatusError", "Log messages with fmi2Error status."),
-    ("logStatusFatal", "Log messages with fmi2Fatal status."),
-    ("logAll", "Log all messages."),
-)
 
 
 class NativeBuildError(RuntimeError):
@@ -62,89 +57,47 @@ class NativeBuildError(RuntimeError):
 
 
 # ---------------------------------------------------------------------------------------
-# inputs
+# unit data
 # ---------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
-class Bound:
-    """A bound of a parameter checked at fmi2ExitInitializationMode.
+class VehicleUnit:
+    """A linear vehicle: its type's definition flattened (``codegen.VehicleExpressions``).
 
-    ``kind`` is ``"gt"``, ``"ge"``, ``"lt"`` or ``"le"``; ``text`` is what the message
-    says after the value, e.g. ``"must be > 0 (mass [kg])"`` (logged as
-    ``parameter m = -2500 must be > 0 (mass [kg])``).
-    """
-
-    kind: str
-    value: float
-    text: str
-
-
-@dataclass(frozen=True)
-class Variable:
-    """One scalar variable of the FMU (one row of the variable table).
-
-    ``causality``: ``"parameter"`` (variability fixed, initial exact), ``"input"`` or
-    ``"output"`` (continuous; outputs initial calculated). ``type``: ``"Real"`` or
-    ``"Boolean"``. ``depends_on``: for outputs, the inputs they depend on directly (the
-    ModelStructure). ``bounds``: for parameters.
+    ``ex.params`` are the physical parameters in the order the FMU stores them, ``ex.cse``
+    the common subexpressions, ``ex.M``, ``ex.C``, ``ex.K`` (row-major), ``ex.tyres``
+    (offset, k, c, preload per contact), ``ex.gravity``; ``ex.contacts`` the names and the
+    DOF index of each tire (None: no tire). ``name`` is the type (for messages).
     """
 
     name: str
-    vr: int
-    causality: str
-    type: str = "Real"
-    start: float | bool | None = None
-    unit: str | None = None
-    description: str = ""
-    depends_on: tuple[str, ...] = ()
-    bounds: tuple[Bound, ...] = ()
-
-    @property
-    def variability(self) -> str:
-        return "fixed" if self.causality == "parameter" else "continuous"
-
-
-@dataclass(frozen=True)
-class VehicleUnit:
-    """A linear vehicle: internal ``M``, ``C``, ``K`` (tires excluded), its contacts and
-    its gravity load as sympy expressions of the physical parameter symbols ``params``
-    (in the order the FMU stores them; every other symbol is an error).
-
-    ``contact_dof[j]``: DOF index of contact j's tire (``None``: no tire).
-    """
-
-    dofs: tuple[str, ...]
-    contacts: tuple[str, ...]
-    params: tuple[str, ...]
-    M: tuple
-    C: tuple
-    K: tuple
-    offset: tuple
-    k: tuple
-    c: tuple
-    preload: tuple
-    contact_dof: tuple
-    gravity_load: tuple
+    ex: object
     kind: str = field(default="vehicle", init=False)
 
     @property
+    def dofs(self) -> tuple:
+        return tuple(self.ex.dofs)
+
+    @property
     def nv(self) -> int:
-        return len(self.dofs)
+        return len(self.ex.dofs)
 
     @property
     def nc(self) -> int:
-        return len(self.contacts)
+        return len(self.ex.contacts)
 
 
 @dataclass(frozen=True)
 class BridgeUnit:
-    """The assumed-modes bridge: ``n`` terms of ``support``/``basis``, ``nc`` contacts."""
+    """The assumed-modes bridge: ``n`` terms of ``support``/``basis``, ``nc`` contacts, the
+    road profile on its deck (``road``: a ``RoadProfile.spec()``, or None)."""
 
     n: int
     nc: int
     support: str
     basis: str
+    road: dict | None = None
     kind: str = field(default="bridge", init=False)
 
 
@@ -162,30 +115,21 @@ class RoadUnit:
 # ---------------------------------------------------------------------------------------
 
 
-def _group(names: list[str], prefix: str, n: int) -> list[str]:
-    return names + [f"{prefix}_{j}" for j in range(1, n + 1)]
+def _group(prefixes, n: int) -> list[str]:
+    return [f"{p}_{j}" for p in prefixes for j in range(1, n + 1)]
 
 
 def role_layout(unit) -> dict[str, list[str]]:
     """Variable names per causality in the kernel's slot order (see ``c/vbfmu_model.h``)."""
     if unit.kind == "vehicle":
         nc, dofs = unit.nc, list(unit.dofs)
-        par = list(unit.params) + ["speed", "x_ref0", "gravity"]
+        par = list(unit.ex.params) + ["speed", "x_ref0", "gravity"]
         par += [f"{d}_0" for d in dofs] + [f"{d}_dot_0" for d in dofs]
-        inp: list[str] = []
-        for pre in ("w", "wd", "der_w", "der_wd", "der2_w", "der2_wd", "impulse"):
-            inp = _group(inp, pre, nc)
-        out: list[str] = []
-        for pre in ("x", "v", "F", "der_F"):
-            out = _group(out, pre, nc)
-        out += dofs + [f"{d}_dot" for d in dofs]
+        inp = _group(("w", "wd", "der_w", "der_wd", "der2_w", "der2_wd", "impulse"), nc)
+        out = _group(("x", "v", "F", "der_F"), nc) + dofs + [f"{d}_dot" for d in dofs]
         return {"parameter": par, "input": inp, "output": out}
-    inp = []
-    for pre in ("x", "v", "F", "der_F", "der2_F"):
-        inp = _group(inp, pre, unit.nc)
-    out = []
-    for pre in ("w", "wd", "der_w", "der_wd"):
-        out = _group(out, pre, unit.nc)
+    inp = _group(("x", "v", "F", "der_F", "der2_F"), unit.nc)
+    out = _group(("w", "wd", "der_w", "der_wd"), unit.nc)
     if unit.kind == "bridge":
         out += ["w_mid"] + [f"q{i}" for i in range(1, unit.n + 1)]
         out += [f"qd{i}" for i in range(1, unit.n + 1)]
@@ -196,33 +140,30 @@ def role_layout(unit) -> dict[str, list[str]]:
     raise NativeBuildError(f"unknown unit kind {unit.kind!r}")
 
 
-def _input_derivative_names(name: str) -> tuple[str | None, str | None]:
-    """The inputs fmi2SetRealInputDerivatives writes for orders 1 and 2 of ``name``."""
-    m = re.fullmatch(r"(w|wd|F)_(\d+)", name)
-    if m:
-        return f"der_{name}", f"der2_{name}"
-    m = re.fullmatch(r"x_(\d+)", name)
-    if m:
-        return f"v_{m.group(1)}", None
-    return None, None
+#: Booleans of the kernels (every other variable is Real)
+BOOLEANS = ("gravity", "convective")
+#: inputs a table may leave out: rates the host then passes by fmi2SetRealInputDerivatives
+_OPTIONAL = re.compile(r"^(der_|der2_)")
 
 
-def check_variables(variables: list[Variable], unit) -> dict[str, int]:
+def check_variables(variables, unit, exposed=None) -> dict[str, int]:
     """Validate the table against the unit; return name -> slot.
+
+    ``exposed``: the names that get value references (default: all); rate inputs
+    (``der_*``, ``der2_*``) may be hidden, the host then sets them through
+    fmi2SetRealInputDerivatives.
 
     Raises
     ------
     NativeBuildError
-        Value references not 0..N-1, a variable the kernel does not know, a missing
-        one, a Boolean where a Real is needed (or the reverse), unknown dependencies.
+        Repeated names, a variable the kernel does not know, a missing one, a Boolean
+        where a Real is needed (or the reverse), a dependency that is not an input.
     """
     layout = role_layout(unit)
-    vrs = sorted(v.vr for v in variables)
-    if vrs != list(range(len(variables))):
-        raise NativeBuildError("value references must be 0..N-1 without gaps")
-    names = {v.name for v in variables}
-    if len(names) != len(variables):
+    names = [v.name for v in variables]
+    if len(set(names)) != len(names):
         raise NativeBuildError("variable names must be unique")
+    inputs = set(layout["input"])
     slots = {}
     for v in variables:
         if v.causality not in layout:
@@ -231,94 +172,33 @@ def check_variables(variables: list[Variable], unit) -> dict[str, int]:
         if v.name not in order:
             raise NativeBuildError(f"variable {v.name} ({v.causality}) is not one the "
                                    f"{unit.kind} kernel knows: {order}")
-        boolean = v.name in ("gravity", "convective")
-        if (v.type == "Boolean") != boolean:
+        if (v.type == "Boolean") != (v.name in BOOLEANS):
             raise NativeBuildError(f"variable {v.name} must be "
-                                   f"{'Boolean' if boolean else 'Real'}")
+                                   f"{'Boolean' if v.name in BOOLEANS else 'Real'}")
         slots[v.name] = order.index(v.name)
         for d in v.depends_on:
-            if d not in layout["input"]:
+            if d not in inputs:
                 raise NativeBuildError(f"output {v.name} depends on {d}, not an input")
+        if v.derivative_of is not None:
+            base, k = v.derivative_of
+            if base not in inputs or k not in (1, 2):
+                raise NativeBuildError(f"input {v.name}: derivative_of {v.derivative_of} "
+                                       "is not an input and order 1 or 2")
     for causality, order in layout.items():
-        missing = [n for n in order if n not in names]
+        missing = [n for n in order if n not in slots]
         if missing:
             raise NativeBuildError(f"{unit.kind} FMU lacks the {causality}s {missing}")
+    if exposed is not None:
+        hidden = [n for n in names if n not in set(exposed)]
+        bad = [n for n in hidden if not _OPTIONAL.match(n)]
+        if bad:
+            raise NativeBuildError(f"only rate inputs (der_*, der2_*) may be hidden, not "
+                                   f"{bad}")
     return slots
 
 
 # ---------------------------------------------------------------------------------------
-# the cosine basis table: exact generalized eigenpairs of the normalized integrals
-# ---------------------------------------------------------------------------------------
-
-
-@functools.lru_cache(maxsize=32)
-def cosine_modes(n: int) -> tuple[tuple[float, ...], tuple[tuple[float, ...], ...]]:
-    """Normalized modes of the seed's clamped-clamped cosine basis (L = rho = EI = 1).
-
-    ``M = ones + I/2`` (a rank-one update of a diagonal), ``K = diag(d_k)``,
-    ``d_k = 8 pi^4 k^4``: ``K v = lam M v`` has ``v ~ (K - lam/2)^-1 e`` with ``mu = lam/2``
-    the roots of the secular equation ``1/(2 mu) = sum_k 1/(d_k - mu)``, one in each of
-    (0, d_1), (d_1, d_2), ... They are solved to 40 digits (mpmath, Newton from LAPACK's
-    estimates, bisection as a safeguard), so the table is exact to rounding; LAPACK on the
-    graded matrix is only good to ~1e-11 relative for the lowest modes at n = 50.
-
-    Returns
-    -------
-    lam : tuple of float, ascending
-    V : tuple of rows (n x n), ``V^T M V = I``, ``e^T v > 0`` for every column
-    """
-    import mpmath as mp
-    import numpy as np
-
-    n = int(n)
-    with mp.workdps(40):
-        d = [8 * mp.pi**4 * mp.mpf(k) ** 4 for k in range(1, n + 1)]
-        Mf = np.ones((n, n)) + 0.5 * np.eye(n)
-        Kf = np.diag([float(x) for x in d])
-        Lc = np.linalg.cholesky(Mf)
-        Li = np.linalg.inv(Lc)
-        guess = np.sort(np.linalg.eigvalsh(Li @ Kf @ Li.T)) / 2.0
-
-        def h(mu):
-            return 1 / (2 * mu) - mp.fsum(1 / (dk - mu) for dk in d)
-
-        def dh(mu):
-            return -1 / (2 * mu**2) - mp.fsum(1 / (dk - mu) ** 2 for dk in d)
-
-        lam, cols = [], []
-        for i in range(n):
-            lo = mp.mpf(0) if i == 0 else d[i - 1]
-            hi = d[i]
-            mu = mp.mpf(float(guess[i]))
-            if not lo < mu < hi:
-                mu = (lo + hi) / 2
-            for _ in range(200):
-                step = h(mu) / dh(mu)
-                new = mu - step
-                if not lo < new < hi:           # Newton left the bracket: bisect
-                    if h((lo + hi) / 2) > 0:
-                        lo = (lo + hi) / 2
-                    else:
-                        hi = (lo + hi) / 2
-                    new = (lo + hi) / 2
-                elif h(new) > 0:
-                    lo = max(lo, new)
-                else:
-                    hi = min(hi, new)
-                if abs(new - mu) <= mp.mpf(10) ** -38 * abs(new):
-                    mu = new
-                    break
-                mu = new
-            v = [1 / (dk - mu) for dk in d]
-            norm = mp.sqrt(mp.fsum(x * x for x in v) / 2 + mp.fsum(v) ** 2)
-            lam.append(float(2 * mu))
-            cols.append([float(x / norm) for x in v])
-    V = tuple(tuple(cols[i][m] for i in range(n)) for m in range(n))
-    return tuple(lam), V
-
-
-# ---------------------------------------------------------------------------------------
-# model.c
+# C text
 # ---------------------------------------------------------------------------------------
 
 
@@ -330,7 +210,9 @@ def _cnum(x) -> str:
 
 
 def _cstr(s: str) -> str:
-    return json.dumps(s)   # a valid C string literal for the ASCII text used here
+    if not s.isascii():
+        s = s.encode("ascii", "backslashreplace").decode("ascii")
+    return json.dumps(s)   # a valid C string literal for ASCII text
 
 
 def _carray(ctype: str, name: str, values, per_line: int = 4) -> str:
@@ -382,71 +264,78 @@ _C_CONSTANTS = """#include <math.h>
 
 
 def vehicle_matrices_c(unit: VehicleUnit) -> str:
-    """The C function ``vehicle_matrices(p, M, C, K, offset, k, c, preload, gravity_load)``
-    printed from the unit's sympy expressions (common subexpressions shared)."""
+    """The C function ``vehicle_matrices(p, M, C, K, offset, k, c, preload, gravity_load)``:
+    the type's CSE-reduced expressions printed as C (parameters become ``p_<i>``, common
+    subexpressions ``t_<i>``, so no parameter name can clash with C)."""
     import sympy as sp
     from sympy.printing.c import C99CodePrinter
 
+    ex = unit.ex
     nv, nc = unit.nv, unit.nc
-    syms = {name: sp.Symbol(name) for name in unit.params}
-    local = {syms[name]: sp.Symbol(f"p_{i}") for i, name in enumerate(unit.params)}
-    targets = []
+    rename = {sp.Symbol(name, real=True): sp.Symbol(f"p_{i}")
+              for i, name in enumerate(ex.params)}
+    rename.update({sp.Symbol(name): sp.Symbol(f"p_{i}") for i, name in enumerate(ex.params)})
+    cse_names = {}
+    for i, (s, _) in enumerate(ex.cse):
+        cse_names[s] = sp.Symbol(f"t_{i}")
+    rename.update(cse_names)
+    allowed = {sp.Symbol(f"p_{i}") for i in range(len(ex.params))} | set(cse_names.values())
 
-    def add(arr, idx, expr):
-        e = sp.sympify(expr)
-        unknown = e.free_symbols - set(syms.values())
+    def conv(e, where):
+        e = sp.sympify(e).xreplace(rename)
+        unknown = e.free_symbols - allowed
         if unknown:
-            raise NativeBuildError(f"vehicle {arr}[{idx}] uses symbols "
+            raise NativeBuildError(f"vehicle {unit.name} {where} uses symbols "
                                    f"{sorted(map(str, unknown))} that are not parameters "
-                                   f"{list(unit.params)}")
-        targets.append((f"{arr}[{idx}]", e.xreplace(local)))
+                                   f"{list(ex.params)}")
+        return e
 
-    for arr, mat in (("M", unit.M), ("C", unit.C), ("K", unit.K)):
-        if len(mat) != nv or any(len(row) != nv for row in mat):
-            raise NativeBuildError(f"vehicle {arr} must be {nv} x {nv}")
-        for i in range(nv):
-            for j in range(nv):
-                add(arr, i * nv + j, mat[i][j])
-    for arr in ("offset", "k", "c", "preload"):
-        vals = getattr(unit, arr)
-        if len(vals) != nc:
-            raise NativeBuildError(f"vehicle {arr} must have {nc} entries")
-        for j in range(nc):
-            add(arr, j, vals[j])
-    if len(unit.gravity_load) != nv:
-        raise NativeBuildError(f"vehicle gravity_load must have {nv} entries")
-    for i in range(nv):
-        add("gravity_load", i, unit.gravity_load[i])
     printer = C99CodePrinter({"full_prec": True})
-    subs, reduced = sp.cse([e for _, e in targets], symbols=sp.numbered_symbols("t_"),
-                           order="none")
+    pr = printer.doprint
     lines = ["static void vehicle_matrices(const double *p, double *M, double *C, double *K,",
              "                             double *offset, double *k, double *c,",
              "                             double *preload, double *gravity_load)", "{"]
-    for i, name in enumerate(unit.params):
+    for i, name in enumerate(ex.params):
         lines.append(f"    const double p_{i} = p[{i}];  /* {name} */")
-    for s, e in subs:
-        lines.append(f"    const double {s} = {printer.doprint(e)};")
-    for (target, _), e in zip(targets, reduced, strict=True):
-        lines.append(f"    {target} = {printer.doprint(e)};")
-    used = {str(s) for e in reduced for s in e.free_symbols}
-    used |= {str(s) for _, e in subs for s in e.free_symbols}
-    for i in range(len(unit.params)):
-        if f"p_{i}" not in used:
+    body = []
+    for i, (_, e) in enumerate(ex.cse):
+        body.append(f"    const double t_{i} = {pr(conv(e, 'subexpression'))};")
+    for arr, entries in (("M", ex.M), ("C", ex.C), ("K", ex.K)):
+        if len(entries) != nv * nv:
+            raise NativeBuildError(f"vehicle {unit.name}: {arr} must be {nv} x {nv}")
+        for i, e in enumerate(entries):
+            body.append(f"    {arr}[{i}] = {pr(conv(e, f'{arr}[{i}]'))};")
+    if len(ex.tyres) != nc:
+        raise NativeBuildError(f"vehicle {unit.name}: {nc} contacts, {len(ex.tyres)} tyres")
+    for j, ty in enumerate(ex.tyres):
+        for arr, e in zip(("offset", "k", "c", "preload"), ty, strict=True):
+            body.append(f"    {arr}[{j}] = {pr(conv(e, f'{arr}[{j}]'))};")
+    if len(ex.gravity) != nv:
+        raise NativeBuildError(f"vehicle {unit.name}: gravity_load needs {nv} entries")
+    for i, e in enumerate(ex.gravity):
+        body.append(f"    gravity_load[{i}] = {pr(conv(e, f'gravity_load[{i}]'))};")
+    text = "\n".join(body)
+    for i in range(len(ex.params)):
+        if not re.search(rf"\bp_{i}\b", text):
             lines.append(f"    (void)p_{i};")
-    lines.append("}")
+    if not ex.params:
+        lines.append("    (void)p;")
+    if not nv:
+        lines += ["    (void)M;", "    (void)C;", "    (void)K;", "    (void)gravity_load;"]
+    lines += body + ["}"]
     return "\n".join(lines) + "\n"
 
 
-def _road_data(spec: dict) -> dict:
-    """The road kernel's data for a profile spec (node tables for cubic profiles)."""
+def road_data(spec: dict | None) -> dict:
+    """The road kernel's data for a profile spec: its kind, scalars and, for cubic
+    profiles, the nodes and the per-segment coefficients the Python profile evaluates."""
     import numpy as np
 
-    from vbfmu.physics.road import road_from_spec
+    from ...physics.road import road_from_spec
 
     road = road_from_spec(spec)
     kind = (spec or {"profile": "flat"}).get("profile", "flat")
-    data = {"profile": kind, "a": 0.0, "b": 0.0, "c": 0.0, "xn": [], "rn": [], "sn": [],
+    data = {"profile": kind, "a": 0.0, "b": 0.0, "c": 0.0, "xn": [], "cn": [],
             "uniform": 0, "periodic": 0, "h0": 0.0, "x_start": 0.0, "length": 0.0}
     if kind == "sine":
         data.update(a=road.y0, b=road.Lr)
@@ -456,15 +345,11 @@ def _road_data(spec: dict) -> dict:
         data.update(a=road.h, b=road.length, c=road.x0)
     elif kind in ("tabulated", "iso8608"):
         cub = road._cubic
-        xn = np.asarray(cub.xn, dtype=float)
-        if kind == "tabulated":
-            rn, sn = np.asarray(road.r, float), np.asarray(road.s, float)
-        else:   # the periodic node values: the cubic's c0, c1 with the first node appended
-            rn = np.append(cub.c[:, 0], cub.c[0, 0])
-            sn = np.append(cub.c[:, 1], cub.c[0, 1])
-            data.update(periodic=1, x_start=road.x_start, length=road.length)
-        data.update(xn=xn.tolist(), rn=rn.tolist(), sn=sn.tolist(),
+        data.update(xn=np.asarray(cub.xn, float).tolist(),
+                    cn=np.asarray(cub.c, float).ravel().tolist(),
                     uniform=int(bool(cub.uniform)), h0=float(cub.h0))
+        if kind == "iso8608":
+            data.update(periodic=1, x_start=road.x_start, length=road.length)
     elif kind != "flat":
         raise NativeBuildError(f"road profile {kind!r} has no native kernel")
     return data
@@ -479,18 +364,35 @@ _BASIS = {("clamped-clamped", "cosine"): "VB_BASIS_CC_COSINE",
           ("simply-supported", "eigen"): "VB_BASIS_SS_SINE"}
 
 
+def _road_c(spec, nc: int, prefix: str) -> tuple[str, str]:
+    """``(code, name)`` of a ``vb_road_data_t`` constant for the profile ``spec``."""
+    d = road_data(spec)
+    code, tables = "", "NULL, NULL"
+    if d["xn"]:
+        code = (_carray("double", f"{prefix}_x", d["xn"])
+                + _carray("double", f"{prefix}_c", d["cn"]))
+        tables = f"{prefix}_x, {prefix}_c"
+    name = f"{prefix}_data"
+    code += (f"static const vb_road_data_t {name} = {{\n    {int(nc)}, "
+             f"{_ROAD_KIND[d['profile']]}, {_cnum(d['a'])}, {_cnum(d['b'])}, "
+             f"{_cnum(d['c'])},\n    {len(d['xn'])}, {d['uniform']}, {d['periodic']}, "
+             f"{_cnum(d['h0'])}, {_cnum(d['x_start'])}, {_cnum(d['length'])},\n    "
+             f"{tables}}};\n")
+    return code, name
+
+
 def _unit_c(unit) -> tuple[str, str, str]:
     """``(code, kind constant, unit data expression)`` of model.c for the unit."""
     if unit.kind == "vehicle":
-        dofs = [-1 if d is None else int(d) for d in unit.contact_dof]
-        if any(d >= unit.nv for d in dofs) or len(dofs) != unit.nc:
-            raise NativeBuildError(f"contact DOFs {unit.contact_dof} out of range 0.."
-                                   f"{unit.nv - 1}")
-        names = ", ".join(_cstr(c) for c in unit.contacts)
+        dofs = [-1 if d is None else int(d) for _, d in unit.ex.contacts]
+        if any(d >= unit.nv for d in dofs):
+            raise NativeBuildError(f"contact DOFs {dofs} out of range 0..{unit.nv - 1}")
+        names = ", ".join(_cstr(c) for c, _ in unit.ex.contacts)
         code = (vehicle_matrices_c(unit) + "\n" + _carray("int", "contact_dof", dofs, 16)
                 + f"static const char *const contact_names[{unit.nc}] = {{{names}}};\n"
                 f"static const vb_vehicle_data_t unit_data = {{\n    {unit.nv}, {unit.nc}, "
-                f"{len(unit.params)}, contact_dof, contact_names, vehicle_matrices}};\n")
+                f"{len(unit.ex.params)}, contact_dof, contact_names, {_cstr(unit.name)}, "
+                "vehicle_matrices};\n")
         return code, "VB_UNIT_VEHICLE", "&unit_data"
     if unit.kind == "bridge":
         key = (unit.support, unit.basis)
@@ -499,67 +401,81 @@ def _unit_c(unit) -> tuple[str, str, str]:
                                    f"native kernel; known: {sorted(_BASIS)}")
         if int(unit.n) < 1 or int(unit.nc) < 1:
             raise NativeBuildError("bridge needs n >= 1 and nc >= 1")
+        code = ""
         if _BASIS[key] == "VB_BASIS_CC_COSINE":
-            lam, V = cosine_modes(int(unit.n))
+            from ...physics.basis import cosine_secular_modes
+
+            lam, V = cosine_secular_modes(int(unit.n))
             code = (_carray("double", "lam_hat", lam)
-                    + _carray("double", "V_hat", [x for row in V for x in row]))
+                    + _carray("double", "V_hat", V.ravel()))
             tables = "lam_hat, V_hat"
         else:
-            code, tables = "", "NULL, NULL"
-        code += (f"static const vb_bridge_data_t unit_data = {{{int(unit.n)}, {int(unit.nc)}, "
-                 f"{_BASIS[key]}, {tables}}};\n")
+            tables = "NULL, NULL"
+        road = "NULL"
+        if unit.road:
+            rc, rname = _road_c(unit.road, unit.nc, "deck_road")
+            code += rc
+            road = f"&{rname}"
+        code += (f"static const vb_bridge_data_t unit_data = {{{int(unit.n)}, "
+                 f"{int(unit.nc)}, {_BASIS[key]}, {tables}, {road}}};\n")
         return code, "VB_UNIT_BRIDGE", "&unit_data"
     if unit.kind == "road":
-        d = _road_data(unit.spec)
-        code = ""
-        if d["xn"]:
-            code = (_carray("double", "road_x", d["xn"]) + _carray("double", "road_r", d["rn"])
-                    + _carray("double", "road_s", d["sn"]))
-            tables = "road_x, road_r, road_s"
-        else:
-            tables = "NULL, NULL, NULL"
-        code += (f"static const vb_road_data_t unit_data = {{\n    {int(unit.nc)}, "
-                 f"{_ROAD_KIND[d['profile']]}, {_cnum(d['a'])}, {_cnum(d['b'])}, "
-                 f"{_cnum(d['c'])},\n    {len(d['xn'])}, {d['uniform']}, {d['periodic']}, "
-                 f"{_cnum(d['h0'])}, {_cnum(d['x_start'])}, {_cnum(d['length'])},\n    "
-                 f"{tables}}};\n")
-        return code, "VB_UNIT_ROAD", "&unit_data"
+        code, name = _road_c(unit.spec, unit.nc, "road")
+        return code, "VB_UNIT_ROAD", f"&{name}"
     raise NativeBuildError(f"unknown unit kind {unit.kind!r}")
 
 
 _BOUND_INDEX = {"gt": 0, "ge": 1, "lt": 2, "le": 3}
+_BOUND_OP = {"gt": ">", "ge": ">=", "lt": "<", "le": "<="}
 
 
-def generate_model_c(model_identifier: str, guid: str, variables: list[Variable], unit) -> str:
-    """The text of ``model.c``: the variable table and the unit data of one FMU."""
-    slots = check_variables(variables, unit)
+def bound_texts(param) -> list[tuple[str, float, str]]:
+    """``(kind, bound, text)`` of a Param's bounds, ``text`` what follows the value in the
+    message of :func:`vbfmu.physics.params.check_params` (``must be > 0 (mass [kg])``)."""
+    return [(k, b, f"must be {_BOUND_OP[k]} {b:g} ({param.description})")
+            for k, b in param.bounds().items()]
+
+
+def generate_model_c(model_identifier: str, guid: str, variables, unit,
+                     exposed=None) -> str:
+    """The text of ``model.c``: the variable table and the unit data of one FMU.
+
+    ``variables``: the whole table (rate inputs included); ``exposed``: the names that
+    get value references, in table order (default: all).
+    """
+    slots = check_variables(variables, unit, exposed)
     layout = role_layout(unit)
     code, kind, data = _unit_c(unit)
+    # fmi2SetRealInputDerivatives: input name -> slot of its order-1 / order-2 rate
+    der = {}
+    for v in variables:
+        if v.causality == "input" and v.derivative_of is not None:
+            base, k = v.derivative_of
+            der.setdefault(base, [-1, -1])[k - 1] = slots[v.name]
+    shown = [v for v in variables if exposed is None or v.name in set(exposed)]
     rows = []
-    for v in sorted(variables, key=lambda v: v.vr):
+    for vr, v in enumerate(shown):
         mask, bound, text = 0, ["0.0"] * 4, ["NULL"] * 4
-        for b in v.bounds:
-            if v.causality != "parameter" or v.type != "Real":
+        if v.causality == "parameter" and v.param is not None:
+            if v.type != "Real":
                 raise NativeBuildError(f"bound on {v.name}: only Real parameters have bounds")
-            i = _BOUND_INDEX[b.kind]
-            mask |= 1 << i
-            bound[i] = _cnum(b.value)
-            text[i] = _cstr(b.text)
-        der = [-1, -1]
-        if v.causality == "input":
-            for i, dn in enumerate(_input_derivative_names(v.name)):
-                if dn is not None and dn in slots:
-                    der[i] = slots[dn]
+            for k, b, t in bound_texts(v.param):
+                i = _BOUND_INDEX[k]
+                mask |= 1 << i
+                bound[i] = _cnum(b)
+                text[i] = _cstr(t)
+        d = der.get(v.name, [-1, -1]) if v.causality == "input" else [-1, -1]
         start = v.start if v.start is not None else 0.0
         start = 1.0 if start is True else 0.0 if start is False else float(start)
         causality = {"parameter": "VB_PARAMETER", "input": "VB_INPUT",
                      "output": "VB_OUTPUT"}[v.causality]
         variability = "VB_FIXED" if v.causality == "parameter" else "VB_CONTINUOUS"
         vtype = "VB_BOOLEAN" if v.type == "Boolean" else "VB_REAL"
-        rows.append(f"    {{{_cstr(v.name)}, {v.vr}u, {vtype}, {causality}, {variability}, "
+        rows.append(f"    {{{_cstr(v.name)}, {vr}u, {vtype}, {causality}, {variability}, "
                     f"{slots[v.name]}, {_cnum(start)}, {mask}u,\n     "
                     f"{{{', '.join(bound)}}},\n     {{{', '.join(text)}}},\n     "
-                    f"{{{der[0]}, {der[1]}}}}}")
+                    f"{{{d[0]}, {d[1]}}}}}")
+    # rate inputs without a value reference start at 0 (their slots exist regardless)
     head = (f"/* Generated by vbfmu.fmu.native.generate (version {GENERATOR_VERSION}) for "
             f"{model_identifier}: do not edit.\n * The variable table and the {unit.kind} "
             f"data of this FMU (see vbfmu_model.h). */\n")
@@ -573,152 +489,31 @@ def generate_model_c(model_identifier: str, guid: str, variables: list[Variable]
 
 
 # ---------------------------------------------------------------------------------------
-# modelDescription.xml
-# ---------------------------------------------------------------------------------------
-
-
-def initial_dependencies(variables: list[Variable], unit) -> dict[str, list[str]]:
-    """Output name -> the knowns (inputs, parameters) it depends on in initialization mode.
-
-    Before initialization the kernels compute the outputs from the start parameters: the
-    vehicle's DOFs are their start values, its forces follow from the inputs and all its
-    parameters; the bridge starts at rest (w, q, qd are 0; only der_wd sees the forces
-    through the modal accelerations); the road reads x_j and v_j only.
-    """
-    by = {v.name: v for v in variables}
-    params = [v.name for v in variables if v.causality == "parameter"]
-    deps: dict[str, list[str]] = {}
-    for v in variables:
-        if v.causality != "output":
-            continue
-        d = list(v.depends_on)
-        if unit.kind == "vehicle":
-            if v.name in unit.dofs:
-                d = [f"{v.name}_0"]
-            elif v.name.endswith("_dot") and v.name[:-4] in unit.dofs:
-                d = [f"{v.name}_0"]
-            elif v.name.startswith("v_"):
-                d = ["speed"]
-            elif v.name.startswith("x_"):
-                d = list(unit.params) + ["speed", "x_ref0"]
-            else:
-                d = d + params
-        elif unit.kind == "bridge":
-            if v.name.startswith("der_wd_"):
-                d = d + ["L", "rho", "EI"] + [f"{p}_{j}" for p in ("x", "F")
-                                              for j in range(1, unit.nc + 1)]
-        deps[v.name] = [x for x in dict.fromkeys(d) if x in by]
-    return deps
-
-
-def model_description(model_identifier: str, guid: str, variables: list[Variable], unit, *,
-                      description: str = "", version: str | None = None,
-                      default_experiment: dict | None = None,
-                      source_files=RUNTIME_SOURCES + ("model.c",)) -> bytes:
-    """``modelDescription.xml``: the variables, units and ModelStructure of the table."""
-    from vbfmu.fmu.build import _UNITS
-
-    check_variables(variables, unit)
-    vs = sorted(variables, key=lambda v: v.vr)
-    root = ET.Element("fmiModelDescription", {
-        "fmiVersion": "2.0", "modelName": model_identifier, "guid": guid,
-        "description": description, "author": "vbfmu",
-        "generationTool": f"vbfmu native (generate.py {GENERATOR_VERSION})",
-        "variableNamingConvention": "structured", "numberOfEventIndicators": "0"})
-    if version:
-        root.set("version", version)
-    cs = ET.SubElement(root, "CoSimulation", {
-        "modelIdentifier": model_identifier, "needsExecutionTool": "false",
-        "canHandleVariableCommunicationStepSize": "true", "canInterpolateInputs": "true",
-        "maxOutputDerivativeOrder": "2", "canRunAsynchronuously": "false",
-        "canBeInstantiatedOnlyOncePerProcess": "false",
-        "canNotUseMemoryManagementFunctions": "false", "canGetAndSetFMUstate": "true",
-        "canSerializeFMUstate": "true", "providesDirectionalDerivative": "false"})
-    sf = ET.SubElement(cs, "SourceFiles")
-    for f in source_files:
-        ET.SubElement(sf, "File", name=f)
-    used = sorted({v.unit for v in vs if v.unit})
-    if used:
-        ud = ET.SubElement(root, "UnitDefinitions")
-        for u in used:
-            if u not in _UNITS:
-                raise NativeBuildError(f"unit {u!r} has no SI definition")
-            e = ET.SubElement(ud, "Unit", name=u)
-            ET.SubElement(e, "BaseUnit", {k: str(x) for k, x in _UNITS[u].items()})
-    lc = ET.SubElement(root, "LogCategories")
-    for name, desc in LOG_CATEGORIES:
-        ET.SubElement(lc, "Category", name=name, description=desc)
-    if default_experiment:
-        de = ET.SubElement(root, "DefaultExperiment")
-        for key, attr in (("start_time", "startTime"), ("stop_time", "stopTime"),
-                          ("step_size", "stepSize"), ("tolerance", "tolerance")):
-            if default_experiment.get(key) is not None:
-                de.set(attr, repr(float(default_experiment[key])))
-    mv = ET.SubElement(root, "ModelVariables")
-    index = {}
-    for i, v in enumerate(vs, start=1):
-        index[v.name] = i
-        attrs = {"name": v.name, "valueReference": str(v.vr)}
-        if v.description:
-            attrs["description"] = v.description
-        attrs.update(causality=v.causality, variability=v.variability)
-        if v.causality == "parameter":
-            attrs["initial"] = "exact"
-        elif v.causality == "output":
-            attrs["initial"] = "calculated"
-        sv = ET.SubElement(mv, "ScalarVariable", attrs)
-        t = {}
-        if v.causality != "output":
-            if v.type == "Boolean":
-                t["start"] = "true" if v.start else "false"
-            else:
-                t["start"] = repr(float(v.start or 0.0))
-        if v.unit and v.type == "Real":
-            t["unit"] = v.unit
-        ET.SubElement(sv, v.type, t)
-    ms = ET.SubElement(root, "ModelStructure")
-    outs = [v for v in vs if v.causality == "output"]
-    init = initial_dependencies(variables, unit)
-    if outs:
-        oe = ET.SubElement(ms, "Outputs")
-        for v in outs:
-            d = sorted(index[n] for n in v.depends_on)
-            ET.SubElement(oe, "Unknown", index=str(index[v.name]),
-                          dependencies=" ".join(map(str, d)))
-        ie = ET.SubElement(ms, "InitialUnknowns")
-        for v in outs:
-            d = sorted(index[n] for n in init[v.name])
-            ET.SubElement(ie, "Unknown", index=str(index[v.name]),
-                          dependencies=" ".join(map(str, d)))
-    return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
-
-
-# ---------------------------------------------------------------------------------------
 # compile and package
 # ---------------------------------------------------------------------------------------
 
-
-def model_guid(model_identifier: str, variables: list[Variable], unit) -> str:
-    """Deterministic GUID: the same table, unit and runtime give the same GUID."""
-    h = hashlib.sha256()
-    h.update(GENERATOR_VERSION.encode())
-    h.update(model_identifier.encode())
-    h.update(json.dumps([v.__dict__ for v in sorted(variables, key=lambda v: v.vr)],
-                        default=lambda o: o.__dict__, sort_keys=True).encode())
-    h.update(repr(unit).encode())
-    for f in RUNTIME_FILES:
-        h.update((C_DIR / f).read_bytes())
-    return "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
-
-
-#: compile flags of the Linux binary (the brief's line split into compile and link)
+#: compile flags of the Linux binary
 GCC_COMPILE = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror", "-fPIC", "-fvisibility=hidden")
 GCC_LINK = ("-shared", "-Wl,-z,defs")
+MINGW_COMPILE = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror")
+MINGW_LINK = ("-shared", "-static-libgcc", "-s")
+
+
+def c_compiler() -> str | None:
+    """The C compiler the native backend uses: ``$CC`` or gcc or cc (None: none found)."""
+    for cc in (os.environ.get("CC"), "gcc", "cc"):
+        if cc and shutil.which(cc):
+            return cc
+    return None
 
 
 @functools.lru_cache(maxsize=8)
-def _compiler_id(cc: str) -> str:
-    res = subprocess.run([cc, "--version"], capture_output=True, text=True)
+def compiler_id(cc: str) -> str:
+    """``cc --version`` (part of the cache key: another compiler, another binary)."""
+    try:
+        res = subprocess.run([cc, "--version"], capture_output=True, text=True)
+    except OSError as exc:
+        raise NativeBuildError(f"compiler {cc!r} not usable: {exc}") from None
     if res.returncode != 0:
         raise NativeBuildError(f"compiler {cc!r} not usable: {res.stderr.strip()}")
     return res.stdout
@@ -733,10 +528,11 @@ def _run(cmd: list[str]) -> None:
 def _runtime_objects(cc: str, flags: tuple[str, ...]) -> list[Path]:
     """The runtime sources compiled once per compiler, flags and source text (cached in
     the temp folder: they are the same for every FMU; only model.c differs)."""
-    h = hashlib.sha256(_compiler_id(cc).encode() + repr(flags).encode())
+    h = hashlib.sha256(compiler_id(cc).encode() + repr(flags).encode())
     for f in RUNTIME_FILES:
         h.update((C_DIR / f).read_bytes())
-    cache = Path(tempfile.gettempdir()) / f"vbfmu_native_obj_{os.getuid()}" / h.hexdigest()[:20]
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    cache = Path(tempfile.gettempdir()) / f"vbfmu_native_obj_{uid}" / h.hexdigest()[:20]
     objs = []
     for f in RUNTIME_SOURCES:
         obj = cache / (f[:-2] + ".o")
@@ -749,23 +545,6 @@ def _runtime_objects(cc: str, flags: tuple[str, ...]) -> list[Path]:
     return objs
 
 
-def compile_linux64(src: Path, model_identifier: str, out_dir: Path, cc: str = "gcc") -> Path:
-    """Compile the FMU's sources into ``out_dir/<id>.so`` with
-    ``gcc -O2 -std=c99 -Wall -Wextra -Werror -fPIC -shared -fvisibility=hidden`` (runtime
-    objects cached) and check that it exports only fmi2* symbols."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"{model_identifier}.so"
-    objs = _runtime_objects(cc, GCC_COMPILE)
-    model_o = src.parent / ".model.o"
-    _run([cc, *GCC_COMPILE, f"-I{src}", "-c", "-o", str(model_o), str(src / "model.c")])
-    _run([cc, *GCC_LINK, "-o", str(so), *map(str, objs), str(model_o), "-lm"])
-    model_o.unlink()
-    bad = [s for s in exported_symbols(so) if not s.startswith("fmi2")]
-    if bad:
-        raise NativeBuildError(f"{so.name} exports symbols other than fmi2*: {bad}")
-    return so
-
-
 def exported_symbols(so: Path) -> list[str]:
     """Names of the dynamic symbols ``so`` defines (``nm -D --defined-only``)."""
     res = subprocess.run(["nm", "-D", "--defined-only", str(so)], capture_output=True,
@@ -773,8 +552,37 @@ def exported_symbols(so: Path) -> list[str]:
     return [line.split()[-1] for line in res.stdout.splitlines() if line.strip()]
 
 
-MINGW_COMPILE = ("-O2", "-std=c99", "-Wall", "-Wextra", "-Werror")
-MINGW_LINK = ("-shared", "-static-libgcc", "-s")
+def compile_linux64(src: Path, model_identifier: str, out_dir: Path, cc: str = "gcc") -> Path:
+    """Compile the FMU's sources into ``out_dir/<id>.so`` (runtime objects cached) and
+    check that it exports only fmi2* symbols."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    so = out_dir / f"{model_identifier}.so"
+    objs = _runtime_objects(cc, GCC_COMPILE)
+    model_o = src.parent / ".model.o"
+    _run([cc, *GCC_COMPILE, f"-I{src}", "-c", "-o", str(model_o), str(src / "model.c")])
+    _run([cc, *GCC_LINK, "-o", str(so), *map(str, objs), str(model_o), "-lm"])
+    model_o.unlink()
+    if shutil.which("nm"):
+        bad = [s for s in exported_symbols(so) if not s.startswith("fmi2")]
+        if bad:
+            raise NativeBuildError(f"{so.name} exports symbols other than fmi2*: {bad}")
+    return so
+
+
+def want_win64() -> bool:
+    """Whether FMUs get a ``binaries/win64`` too: ``VBFMU_WIN64=1``/``0`` decides, else
+    whenever the MinGW-w64 cross compiler is installed."""
+    env = os.environ.get("VBFMU_WIN64")
+    if env in ("0", "1"):
+        return env == "1"
+    return shutil.which(MINGW) is not None
+
+
+def dll_imports(dll: Path) -> list[str]:
+    """DLL names a Windows binary imports (objdump -p)."""
+    objdump = shutil.which("x86_64-w64-mingw32-objdump") or "objdump"
+    res = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True)
+    return re.findall(r"DLL Name:\s*(\S+)", res.stdout)
 
 
 def compile_win64(src: Path, model_identifier: str, out_dir: Path) -> Path:
@@ -793,45 +601,11 @@ def compile_win64(src: Path, model_identifier: str, out_dir: Path) -> Path:
     return dll
 
 
-def dll_imports(dll: Path) -> list[str]:
-    """DLL names a Windows binary imports (objdump -p)."""
-    objdump = shutil.which("x86_64-w64-mingw32-objdump") or "objdump"
-    res = subprocess.run([objdump, "-p", str(dll)], capture_output=True, text=True, check=True)
-    return re.findall(r"DLL Name:\s*(\S+)", res.stdout)
-
-
-_DOC = """<!DOCTYPE html>
-<html><head><meta charset="utf-8"><title>{mid}</title></head>
-<body>
-<h1>{mid}</h1>
-<p>{desc}</p>
-<p>An FMI 2.0 Co-Simulation FMU generated by vbfmu (native backend). Its binaries are C
-compiled from the same model definitions as vbfmu's pythonfmu FMUs, with the same
-variables, value references, units, start values and step numerics.</p>
-<h2>What the host needs</h2>
-<p>Nothing: no Python, no interpreter, no resources; the binaries depend only on the C
-library (and libm). Binaries: {platforms}. The C sources are in <code>sources/</code>
-(listed in <code>modelDescription.xml</code>, C99); any tool can rebuild the binary from them,
-e.g. <code>gcc -O2 -std=c99 -shared -fPIC -o {mid}.so sources/*.c -lm</code>.</p>
-<h2>Behaviour</h2>
-<ul>
-<li>Inputs inside a step: value + rate tau + second rate tau^2/2 (the <code>der_*</code>,
-<code>der2_*</code> inputs, also settable by fmi2SetRealInputDerivatives); an input not set
-again continues along its polynomial.</li>
-<li>fmi2GetRealOutputDerivatives up to order 2; FMU state get/set/serialize (bit-exact).</li>
-<li>A bad parameter makes fmi2ExitInitializationMode return fmi2Error with a logged message
-naming it; a NaN or infinite input makes fmi2DoStep return fmi2Discard, state unchanged.</li>
-</ul>
-<p>Variables and signs: see the modelDescription's descriptions.</p>
-</body></html>
-"""
-
-
-def build_fmu(dest, model_identifier: str, variables: list[Variable], unit, *,
-              description: str = "", default_experiment: dict | None = None,
-              version: str | None = None, win64: bool | None = None, cc: str = "gcc",
-              validate: bool = True) -> Path:
-    """Generate, compile and zip one native FMU into ``dest`` (atomically).
+def package(dest, model_identifier: str, model_c: str, model_description: bytes, *,
+            documentation: bytes, resources: dict[str, bytes] | None = None,
+            win64: bool | None = None, cc: str | None = None,
+            validate: bool = True) -> Path:
+    """Compile and zip one native FMU into ``dest`` (atomically).
 
     Parameters
     ----------
@@ -839,33 +613,35 @@ def build_fmu(dest, model_identifier: str, variables: list[Variable], unit, *,
         The ``.fmu`` file to write.
     model_identifier : str
         Binary name and modelIdentifier (a C identifier).
-    variables : list of Variable
-        The variable table.
-    unit : VehicleUnit, BridgeUnit or RoadUnit
-        The unit data.
-    description, default_experiment, version
-        modelDescription attributes (``default_experiment``: start_time, stop_time,
-        step_size).
+    model_c : str
+        The generated ``model.c`` (:func:`generate_model_c`).
+    model_description : bytes
+        ``modelDescription.xml``.
+    documentation : bytes
+        ``documentation/index.html``.
+    resources : dict, optional
+        Files for ``resources/`` (name -> bytes; data only, the binary reads none).
     win64 : bool, optional
-        Also cross-compile ``binaries/win64`` (None: when ``x86_64-w64-mingw32-gcc`` is
-        installed).
+        Also cross-compile ``binaries/win64`` (None: :func:`want_win64`).
     validate : bool
         Run ``fmpy.validation.validate_fmu`` on the result.
 
     Raises
     ------
     NativeBuildError
-        Bad table or unit data, a compiler error, an exported symbol other than fmi2*,
-        a non-system DLL import, or a validation problem.
+        A compiler error, an exported symbol other than fmi2*, a non-system DLL import,
+        or a validation problem.
     """
     if not re.fullmatch(r"[A-Za-z_]\w*", model_identifier):
         raise NativeBuildError(f"model identifier {model_identifier!r} is not a C identifier")
+    cc = cc or c_compiler()
+    if cc is None:
+        raise NativeBuildError("no C compiler found (set CC, or install gcc); the native "
+                               "backend compiles its FMUs")
     dest = Path(dest)
     dest.parent.mkdir(parents=True, exist_ok=True)
-    guid = model_guid(model_identifier, variables, unit)
-    model_c = generate_model_c(model_identifier, guid, variables, unit)
     if win64 is None:
-        win64 = shutil.which(MINGW) is not None
+        win64 = want_win64()
     with tempfile.TemporaryDirectory(prefix="vbfmu_native_") as td:
         root = Path(td) / "fmu"
         src = root / "sources"
@@ -873,18 +649,16 @@ def build_fmu(dest, model_identifier: str, variables: list[Variable], unit, *,
         for f in RUNTIME_FILES:
             shutil.copyfile(C_DIR / f, src / f)
         (src / "model.c").write_text(model_c)
-        platforms = ["linux64"]
         compile_linux64(src, model_identifier, root / "binaries" / "linux64", cc=cc)
         if win64:
             compile_win64(src, model_identifier, root / "binaries" / "win64")
-            platforms.append("win64")
         (root / "documentation").mkdir()
-        (root / "documentation" / "index.html").write_text(_DOC.format(
-            mid=model_identifier, desc=description or model_identifier,
-            platforms=", ".join(platforms)))
-        (root / "modelDescription.xml").write_bytes(model_description(
-            model_identifier, guid, variables, unit, description=description,
-            version=version, default_experiment=default_experiment))
+        (root / "documentation" / "index.html").write_bytes(documentation)
+        (root / "modelDescription.xml").write_bytes(model_description)
+        if resources:
+            (root / "resources").mkdir()
+            for name, data in resources.items():
+                (root / "resources" / name).write_bytes(data)
         tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             for p in sorted(root.rglob("*")):

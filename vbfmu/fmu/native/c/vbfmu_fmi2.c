@@ -86,11 +86,12 @@ void vb_repr(double x, char *buf, size_t size)
     }
 }
 
-/* Python's format(x, "g") */
-static void py_g(double x, char *buf, size_t size)
+void vb_g(double x, char *buf, size_t size)
 {
     if (isnan(x))
         snprintf(buf, size, "nan");
+    else if (isinf(x))
+        snprintf(buf, size, x > 0 ? "inf" : "-inf");
     else
         snprintf(buf, size, "%g", x);
 }
@@ -241,7 +242,7 @@ static int check_bounds(vb_instance_t *S)
             default: ok = x <= v->bound[b]; break;
             }
             if (!ok) {
-                py_g(x, val, sizeof val);
+                vb_repr(x, val, sizeof val);
                 vb_fail(S, "parameter %s = %s %s", v->name, val, v->bound_text[b]);
                 return 1;
             }
@@ -526,7 +527,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
                        const fmi2Real value[])
 {
     size_t i;
-    int any_output;
+    int any_output, hi = -1;   /* the largest input slot set */
     BEGIN("fmi2SetReal", MASK_Set);
     if (check_vrs(S, "fmi2SetReal", vr, nvr, value, VB_REAL, &any_output)) return fmi2Error;
     if (check_settable(S, "fmi2SetReal", vr, nvr)) return fmi2Error;
@@ -534,7 +535,11 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
         const vb_variable_t *v = &S->model->vars[vr[i]];
         *value_ptr(S, v) = value[i];
         mark_set(S, v);
+        if (v->causality == VB_INPUT && v->slot > hi) hi = v->slot;
     }
+    /* inputs that act when set (the vehicle's impulses) */
+    if (hi >= 0 && S->core.initialized && S->ops->inputs_set && S->ops->inputs_set(S, hi))
+        S->core.dirty = 1;
     return fmi2OK;
 }
 

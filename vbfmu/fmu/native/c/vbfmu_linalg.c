@@ -263,3 +263,41 @@ int vb_poly_input_propagator(int m, int p, int order, const double *A, const dou
     memcpy(PG, E, sizeof(double) * (size_t)m * N);
     return 0;
 }
+
+void vb_symmetric_eigenvalues(int n, const double *A, double *ev, double *work)
+{
+    /* cyclic Jacobi rotations (Golub & Van Loan, Algorithm 8.5.3) until the off-diagonal
+     * part is negligible: eigenvalues accurate to rounding relative to ||A|| */
+    double *a = work;
+    int i, j, k, sweep;
+    memcpy(a, A, sizeof(double) * (size_t)n * n);
+    for (sweep = 0; sweep < 100; sweep++) {
+        double off = 0.0, diag = 0.0;
+        for (i = 0; i < n; i++) {
+            diag += a[(size_t)i * n + i] * a[(size_t)i * n + i];
+            for (j = i + 1; j < n; j++) off += a[(size_t)i * n + j] * a[(size_t)i * n + j];
+        }
+        if (off == 0.0 || off <= 1e-36 * diag) break;
+        for (i = 0; i < n - 1; i++)
+            for (j = i + 1; j < n; j++) {
+                const double aij = a[(size_t)i * n + j];
+                double theta, t, c, s;
+                if (aij == 0.0) continue;
+                theta = (a[(size_t)j * n + j] - a[(size_t)i * n + i]) / (2.0 * aij);
+                t = (theta >= 0 ? 1.0 : -1.0) / (fabs(theta) + sqrt(theta * theta + 1.0));
+                c = 1.0 / sqrt(t * t + 1.0);
+                s = t * c;
+                for (k = 0; k < n; k++) {   /* columns i, j */
+                    const double aki = a[(size_t)k * n + i], akj = a[(size_t)k * n + j];
+                    a[(size_t)k * n + i] = c * aki - s * akj;
+                    a[(size_t)k * n + j] = s * aki + c * akj;
+                }
+                for (k = 0; k < n; k++) {   /* rows i, j */
+                    const double aik = a[(size_t)i * n + k], ajk = a[(size_t)j * n + k];
+                    a[(size_t)i * n + k] = c * aik - s * ajk;
+                    a[(size_t)j * n + k] = s * aik + c * ajk;
+                }
+            }
+    }
+    for (i = 0; i < n; i++) ev[i] = a[(size_t)i * n + i];
+}

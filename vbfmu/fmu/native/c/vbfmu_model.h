@@ -4,8 +4,11 @@
  * plus one generated file, model.c, which defines the constant `vbfmu_model`: the
  * variable table and the unit data. Nothing in the runtime is specific to one FMU.
  *
- * Variables. `vars[i].vr == i` (value references are dense, 0..nvars-1, as pythonfmu
- * numbers them). Each variable is stored in one of three arrays of the instance, chosen
+ * Variables. `vars[i].vr == i` (value references are dense, 0..nvars-1: the positions in
+ * the FMU model's variable table, vbfmu.fmu.core). A table may leave rate inputs out
+ * (der_*, der2_*): their slots exist all the same, reached only through
+ * fmi2SetRealInputDerivatives of the input they are the rate of (der_slot). Each variable
+ * is stored in one of three arrays of the instance, chosen
  * by its causality: parameters `par[npar]`, inputs `in[nin]`, outputs `out[nout]`; its
  * `slot` is its index in that array. The slots follow the unit kind's role order below,
  * which is the only thing the kernels know about the variables; names, value references
@@ -26,7 +29,8 @@
  * Parameter bounds (checked in this order at fmi2ExitInitializationMode, after the
  * finiteness of every Real parameter): bound b of VB_GT, VB_GE, VB_LT, VB_LE applies
  * when bit b of `bound_mask` is set; a violation is logged as
- * "parameter <name> = <value %g> <bound_text[b]>".
+ * "parameter <name> = <value as Python's repr> <bound_text[b]>", the words of
+ * vbfmu.physics.params.check_params.
  */
 #ifndef VBFMU_MODEL_H
 #define VBFMU_MODEL_H
@@ -71,19 +75,9 @@ typedef struct {
     int nv, nc, nphys;
     const int *contact_dof;            /* nc: DOF of contact j's tire, -1: none */
     const char *const *contact_names;  /* nc: for messages */
+    const char *type_name;             /* the vehicle type (messages: "vehicle <type>: ...") */
     vb_vehicle_matrices_fn matrices;
 } vb_vehicle_data_t;
-
-enum { VB_BASIS_CC_COSINE = 1, VB_BASIS_CC_EIGEN = 2, VB_BASIS_SS_SINE = 3 };
-
-typedef struct {
-    int n, nc, basis;
-    /* cosine basis only (its modal matrix is dense): the generalized eigenpairs of the
-     * normalized integrals (L = rho = EI = 1), lam_hat ascending, V_hat row-major n x n
-     * with V_hat^T M_hat V_hat = I; the kernel scales them by rho, EI and L. */
-    const double *lam_hat;
-    const double *V_hat;
-} vb_bridge_data_t;
 
 enum { VB_ROAD_FLAT = 0, VB_ROAD_SINE = 1, VB_ROAD_STEP = 2, VB_ROAD_RAMP = 3,
        VB_ROAD_TABULATED = 4, VB_ROAD_ISO8608 = 5 };
@@ -93,12 +87,27 @@ typedef struct {
     /* sine: a = y0, b = Lr; step: a = height, b = x0, c = length;
      * ramp: a = height, b = length, c = x0 */
     double a, b, c;
-    /* tabulated and ISO 8608: C1 cubic Hermite through nn nodes xn, values rn, slopes sn */
+    /* tabulated and ISO 8608: the C1 cubic Hermite of vbfmu.physics.road._Cubic, nn nodes
+     * xn and per segment i the coefficients cn[4 i .. 4 i + 3] of r = c0 + c1 u + c2 u^2 +
+     * c3 u^3, u = x - xn[i] */
     int nn, uniform, periodic;
     double h0;                 /* (xn[nn-1] - xn[0]) / (nn - 1), uniform index */
     double x_start, length;    /* periodic: x -> x_start + mod(x - x_start, length) */
-    const double *xn, *rn, *sn;
+    const double *xn, *cn;
 } vb_road_data_t;
+
+enum { VB_BASIS_CC_COSINE = 1, VB_BASIS_CC_EIGEN = 2, VB_BASIS_SS_SINE = 3 };
+
+typedef struct {
+    int n, nc, basis;
+    /* cosine basis only (its modal matrix is dense): the generalized eigenpairs of the
+     * normalized integrals (L = rho = EI = 1), lam_hat ascending, V_hat row-major n x n
+     * with V_hat^T M_hat V_hat = I (vbfmu.physics.basis.cosine_secular_modes); the kernel
+     * scales them by rho, EI and L as vbfmu.physics.bridge.Bridge.modes does. */
+    const double *lam_hat;
+    const double *V_hat;
+    const vb_road_data_t *road;   /* the road profile on the deck, or NULL */
+} vb_bridge_data_t;
 
 typedef struct {
     const char *model_identifier;

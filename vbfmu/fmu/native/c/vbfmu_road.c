@@ -58,13 +58,14 @@ static double np_mod(double a, double b)
     return mod;
 }
 
-/* the cubic Hermite at x inside the node range: r, r', r'', r''', r'''' */
+/* the cubic Hermite at x inside the node range: r and its first four derivatives
+ * (vbfmu.physics.road._Cubic: the segment's coefficients in u = x - x_i) */
 static void cubic(const vb_road_data_t *d, double x, double *out)
 {
     const int nn = d->nn;
     long i;
-    double u, h, r0, r1, s0, s1, dd, c2, c3;
-    if (d->uniform) {
+    double u, c0, c1, c2, c3;
+    if (d->uniform) {   /* int64 truncation of (x - x_0) / h0, as numpy's astype */
         const double f = (x - d->xn[0]) / d->h0;
         i = isnan(f) ? 0 : (f >= 9e18 ? (long)nn : (f <= -9e18 ? 0 : (long)f));
     } else {   /* searchsorted(xn, x, side="right") - 1 */
@@ -79,20 +80,16 @@ static void cubic(const vb_road_data_t *d, double x, double *out)
     if (i > nn - 2) i = nn - 2;
     if (i < 0) i = 0;
     u = x - d->xn[i];
-    h = d->xn[i + 1] - d->xn[i];
-    r0 = d->rn[i], r1 = d->rn[i + 1], s0 = d->sn[i], s1 = d->sn[i + 1];
-    dd = (r1 - r0) / h;
-    c2 = (3 * dd - 2 * s0 - s1) / h;
-    c3 = (s0 + s1 - 2 * dd) / (h * h);
-    out[0] = r0 + u * (s0 + u * (c2 + u * c3));
-    out[1] = s0 + u * (2 * c2 + u * (3 * c3));
+    c0 = d->cn[4 * i], c1 = d->cn[4 * i + 1], c2 = d->cn[4 * i + 2], c3 = d->cn[4 * i + 3];
+    out[0] = c0 + u * (c1 + u * (c2 + u * c3));
+    out[1] = c1 + u * (2 * c2 + u * (3 * c3));
     out[2] = 2 * c2 + 6 * c3 * u;
     out[3] = 6 * c3;
     out[4] = 0.0;
 }
 
 /* the profile and its first four derivatives at x */
-static void profile(const vb_road_data_t *d, double x, double *out)
+void vb_road_profile(const vb_road_data_t *d, double x, double *out)
 {
     int k;
     for (k = 0; k < 5; k++) out[k] = 0.0;
@@ -161,7 +158,7 @@ static void r_outputs(vb_instance_t *S)
     for (j = 0; j < nc; j++) {
         const double x = S->in[j], v = S->in[nc + j];
         double p[5];
-        profile(d, x, p);
+        vb_road_profile(d, x, p);
         S->out[j] = p[0];
         S->out[nc + j] = v * p[1];
         S->out[2 * nc + j] = v * p[1];
@@ -181,12 +178,12 @@ static int r_output_derivative(vb_instance_t *S, int slot, int order, double *va
         *value = S->out[(kind == 0 ? 2 : 3) * nc + j];
         return 0;
     }
-    profile(d, S->snap[j], p);
+    vb_road_profile(d, S->snap[j], p);
     *value = pow(v, (double)k) * p[k];
     if (k == 2) *value = v * v * p[2];
     return 0;
 }
 
 const vb_unit_ops_t vb_road_ops = {
-    1, r_nstate, r_create, r_destroy, r_setup, r_init_state, r_step, r_outputs,
+    1, r_nstate, r_create, r_destroy, r_setup, r_init_state, r_step, r_outputs, NULL,
     r_output_derivative};

@@ -44,6 +44,9 @@ typedef struct {
     void (*init_state)(vb_instance_t *S);            /* state from the start parameters */
     int (*step)(vb_instance_t *S, double h);         /* state unchanged on failure */
     void (*outputs)(vb_instance_t *S);               /* S->out (and S->snap) */
+    /* after fmi2SetReal of inputs once initialized (NULL: nothing to do); `hi` is the
+     * largest input slot that was set. Returns non-zero if the outputs changed. */
+    int (*inputs_set)(vb_instance_t *S, int hi);
     /* d^order/dt^order of output `slot`, order 1 or 2, at the last output computation */
     int (*output_derivative)(vb_instance_t *S, int slot, int order, double *value);
 } vb_unit_ops_t;
@@ -88,6 +91,12 @@ void vb_fail(vb_instance_t *S, const char *fmt, ...)
 /* Python's repr() of a float (shortest round trip, 'nan', 'inf', '1.0') */
 void vb_repr(double x, char *buf, size_t size);
 
+/* Python's format(x, "g") */
+void vb_g(double x, char *buf, size_t size);
+
+/* the road profile r and its first four derivatives at x (vbfmu.physics.road) */
+void vb_road_profile(const vb_road_data_t *d, double x, double *out);
+
 /* the unit kinds */
 extern const vb_unit_ops_t vb_vehicle_ops;
 extern const vb_unit_ops_t vb_bridge_ops;
@@ -107,6 +116,8 @@ int vb_solve(int n, const double *A, double *B, int nrhs, long double *work, int
 int vb_inverse(int n, const double *A, double *Ainv, long double *work, int *piv);
 /* Cholesky A = L L^T of a symmetric matrix; 0 if A is symmetric positive definite */
 int vb_cholesky(int n, const double *A, double *L);
+/* eigenvalues of a symmetric matrix (cyclic Jacobi, to rounding), unsorted; work: n^2 */
+void vb_symmetric_eigenvalues(int n, const double *A, double *ev, double *work);
 /* the 1-norm (largest column sum of |a_ij|) */
 double vb_norm1(int n, const double *A);
 /* the scaling exponent s of Higham's [13/13] scaling and squaring for a 1-norm */

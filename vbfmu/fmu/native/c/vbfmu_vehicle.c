@@ -5,8 +5,11 @@
  * with every ground input inside a step reconstructed as value + rate tau + rate2 tau^2/2;
  * the step is the exact matrix-exponential discretization for such inputs (the first
  * 2 nv rows of expm of the augmented matrix, cached per step length). Inputs not set again
- * continue along their polynomial. An impulse_j set to a new non-zero value is applied
- * once, at the start of the next step, as the velocity jump M^-1 e_dj impulse_j.
+ * continue along their polynomial. An impulse_j set to a new non-zero value after
+ * initialization acts at once, when it is set (vbfmu.fmu.core.vehicle.VehicleModel
+ * .set_inputs): the velocities jump by M^-1 e_dj impulse_j and the outputs read next
+ * show it. The matrices are checked as vbfmu.physics.vehicle.check_vehicle_matrices
+ * does, with its words.
  * Outputs F, der_F, u, u' are one affine map of [u; u'; w; wd; der_w; der_wd]:
  *
  *   F     = preload + [gravity] weight - k (S u - w) - c (S u' - wd)
@@ -16,6 +19,7 @@
  * State: z = [u; u'] (2 nv) and the impulses already applied (nc).
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "vbfmu_runtime.h"
@@ -137,6 +141,117 @@ static void v_destroy(vb_instance_t *S)
     S->work = NULL;
 }
 
+/* check_symmetric: the largest |a_ij - a_ji| against rtol max|a| (names the first) */
+static int check_symmetric(vb_instance_t *S, const char *who, const char *key, int n,
+                           const double *A)
+{
+    double scale = 2.2250738585072014e-308, big = -1.0;
+    int i, j, bi = 0, bj = 0;
+    for (i = 0; i < n * n; i++)
+        if (fabs(A[i]) > scale) scale = fabs(A[i]);
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            const double d = fabs(A[(size_t)i * n + j] - A[(size_t)j * n + i]);
+            if (d > big) {
+                big = d;
+                bi = i;
+                bj = j;
+            }
+        }
+    if (big > 1e-9 * scale) {
+        char a[64], b[64];
+        vb_g(A[(size_t)bi * n + bj], a, sizeof a);
+        vb_g(A[(size_t)bj * n + bi], b, sizeof b);
+        vb_fail(S, "%s: %s must be symmetric: %s[%d][%d] = %s but %s[%d][%d] = %s", who, key,
+                key, bi, bj, a, key, bj, bi, b);
+        return 1;
+    }
+    return 0;
+}
+
+/* check_definite: the smallest eigenvalue against rtol max|eigenvalue| */
+static int check_definite(vb_instance_t *S, const char *who, const char *key, int n,
+                          const double *A, int strict, double *ev, double *work)
+{
+    double scale = 2.2250738585072014e-308, lo;
+    int i;
+    char val[64];
+    vb_symmetric_eigenvalues(n, A, ev, work);
+    lo = ev[0];
+    for (i = 0; i < n; i++) {
+        if (fabs(ev[i]) > scale) scale = fabs(ev[i]);
+        if (ev[i] < lo) lo = ev[i];
+    }
+    vb_g(lo, val, sizeof val);
+    if (strict && !(lo > 1e-10 * scale)) {
+        vb_fail(S, "%s: %s must be positive definite: smallest eigenvalue %s", who, key, val);
+        return 1;
+    }
+    if (!strict && lo < -1e-10 * scale) {
+        vb_fail(S, "%s: %s must be positive semidefinite: smallest eigenvalue %s", who, key,
+                val);
+        return 1;
+    }
+    return 0;
+}
+
+/* vbfmu.physics.vehicle.check_vehicle_matrices, what the physics of every vehicle needs */
+static int check_vehicle(vb_instance_t *S)
+{
+    const vb_vehicle_data_t *d = VD(S);
+    vehicle_t *V = (vehicle_t *)S->work;
+    const int nv = V->nv, nc = V->nc;
+    const size_t nn = (size_t)nv * nv;
+    const char *keys[3] = {"M", "C", "K"};
+    const double *mats[3];
+    char who[256];
+    double *ev = V->tmp, *work = V->Minv, big = 1.0, lo;
+    int i, j, m;
+    snprintf(who, sizeof who, "vehicle %s", d->type_name);
+    for (j = 0; j < nc; j++) {
+        if (!(isfinite(V->off[j]) && isfinite(V->k[j]) && isfinite(V->c[j]) &&
+              isfinite(V->pre[j]))) {
+            vb_fail(S, "%s: contact '%s': offset, k, c, preload must be finite", who,
+                    d->contact_names[j]);
+            return 1;
+        }
+        if (V->k[j] < 0 || V->c[j] < 0) {
+            char a[64], b[64];
+            vb_g(V->k[j], a, sizeof a);
+            vb_g(V->c[j], b, sizeof b);
+            vb_fail(S, "%s: contact '%s': tire k and c must be >= 0, got k = %s, c = %s", who,
+                    d->contact_names[j], a, b);
+            return 1;
+        }
+    }
+    if (nv == 0) return 0;
+    mats[0] = V->M, mats[1] = V->Ci, mats[2] = V->Ki;
+    for (m = 0; m < 3; m++)
+        for (i = 0; i < (int)nn; i++)
+            if (!isfinite(mats[m][i])) {
+                vb_fail(S, "%s: %s must hold finite numbers", who, keys[m]);
+                return 1;
+            }
+    for (m = 0; m < 3; m++)
+        if (check_symmetric(S, who, keys[m], nv, mats[m])) return 1;
+    for (m = 0; m < 3; m++)
+        if (check_definite(S, who, keys[m], nv, mats[m], m == 0, ev, work)) return 1;
+    /* K plus the tire springs singular (numpy's matrix_rank: a singular value <= tol) */
+    for (i = 0; i < (int)nn; i++)
+        if (fabs(V->Kt[i]) > big) big = fabs(V->Kt[i]);
+    vb_symmetric_eigenvalues(nv, V->Kt, ev, work);
+    lo = fabs(ev[0]);
+    for (i = 1; i < nv; i++)
+        if (fabs(ev[i]) < lo) lo = fabs(ev[i]);
+    if (!(lo > 1e-12 * big)) {
+        vb_fail(S, "%s: K plus the tire springs is singular: the vehicle has a free "
+                   "rigid-body motion on rigid ground (add tire springs or suspension "
+                   "stiffness)", who);
+        return 1;
+    }
+    return 0;
+}
+
 static int v_setup(vb_instance_t *S)
 {
     const vb_vehicle_data_t *d = VD(S);
@@ -153,11 +268,6 @@ static int v_setup(vb_instance_t *S)
     memset(V->grav, 0, sizeof(double) * (size_t)nv);
     for (j = 0; j < nc; j++) V->off[j] = V->k[j] = V->c[j] = V->pre[j] = 0.0;
     d->matrices(S->par, V->M, V->Ci, V->Ki, V->off, V->k, V->c, V->pre, V->grav);
-    for (j = 0; j < nc; j++)
-        if (V->k[j] < 0 || V->c[j] < 0) {
-            vb_fail(S, "contact '%s': tire k and c must be >= 0", d->contact_names[j]);
-            return 1;
-        }
     /* rigid-ground matrices: internal plus the tires (S^T diag(k) S summed per DOF first) */
     for (i = 0; i < nv; i++) tire_c[i] = tire_k[i] = 0.0;
     for (j = 0; j < nc; j++)
@@ -171,10 +281,7 @@ static int v_setup(vb_instance_t *S)
         V->Ct[(size_t)i * nv + i] += tire_c[i];
         V->Kt[(size_t)i * nv + i] += tire_k[i];
     }
-    if (nv > 0 && vb_cholesky(nv, V->M, V->lu)) {
-        vb_fail(S, "mass matrix M is not symmetric positive definite");
-        return 1;
-    }
+    if (check_vehicle(S)) return 1;
     if (nv > 0 && vb_inverse(nv, V->M, V->Minv, V->work, V->ipiv)) {
         vb_fail(S, "Singular matrix");
         return 1;
@@ -260,7 +367,8 @@ static void v_init_state(vb_instance_t *S)
         S->st[i] = S->par[p0 + i];
         S->st[nv + i] = S->par[p0 + nv + i];
     }
-    for (i = 0; i < d->nc; i++) S->st[2 * nv + i] = 0.0;
+    /* impulses set before initialization are not applied */
+    for (i = 0; i < d->nc; i++) S->st[2 * nv + i] = S->in[6 * d->nc + i];
 }
 
 /* (Phi, G0, G1, G2) of one step h, cached */
@@ -292,35 +400,23 @@ static const double *propagator(vb_instance_t *S, double h)
 static int v_step(vb_instance_t *S, double h)
 {
     vehicle_t *V = (vehicle_t *)S->work;
-    const int nv = V->nv, nc = V->nc, m = V->m, N = V->N;
-    double *z = S->st, *seen = S->st + m, *in = S->in, *zin = V->zin;
-    const double *imp = in + 6 * nc, *PG;
+    const int nc = V->nc, m = V->m, N = V->N;
+    double *z = S->st, *in = S->in, *zin = V->zin;
     double *zn = V->tmp;   /* 6 nv >= m doubles */
-    int i, j, changed = 0;
-    for (j = 0; j < nc; j++)
-        if (imp[j] != seen[j]) changed = 1;
-    memcpy(zin, z, sizeof(double) * (size_t)m);
-    if (changed) {   /* the impulse: a velocity jump at the start of the step */
-        for (i = 0; i < nv; i++) {
+    int i, j;
+    if (m > 0) {
+        const double *PG = propagator(S, h);
+        if (!PG) return 1;
+        memcpy(zin, z, sizeof(double) * (size_t)m);
+        memcpy(zin + m, in, sizeof(double) * 6 * (size_t)nc);
+        for (i = 0; i < m; i++) {
             double s = 0.0;
-            for (j = 0; j < nc; j++) {
-                const int fresh = imp[j] != seen[j] && imp[j] != 0.0;
-                s += V->jump[(size_t)i * nc + j] * (fresh ? imp[j] : 0.0);
-            }
-            zin[nv + i] += s;
+            const double *row = PG + (size_t)i * N;
+            for (j = 0; j < N; j++) s += row[j] * zin[j];
+            zn[i] = s;
         }
+        memcpy(z, zn, sizeof(double) * (size_t)m);
     }
-    PG = propagator(S, h);
-    if (!PG) return 1;
-    memcpy(zin + m, in, sizeof(double) * 6 * (size_t)nc);
-    for (i = 0; i < m; i++) {
-        double s = 0.0;
-        const double *row = PG + (size_t)i * N;
-        for (j = 0; j < N; j++) s += row[j] * zin[j];
-        zn[i] = s;
-    }
-    memcpy(z, zn, sizeof(double) * (size_t)m);
-    if (changed) memcpy(seen, imp, sizeof(double) * (size_t)nc);
     /* inputs not set again continue along their polynomial */
     for (j = 0; j < 2 * nc; j++) {
         const double p0 = in[j], p1 = in[2 * nc + j], p2 = in[4 * nc + j];
@@ -328,6 +424,34 @@ static int v_step(vb_instance_t *S, double h)
         in[2 * nc + j] = p1 + h * p2;
     }
     return 0;
+}
+
+/* an impulse set to a new non-zero value acts at once: u' += M^-1 S^T impulse */
+static int v_inputs_set(vb_instance_t *S, int hi)
+{
+    vehicle_t *V = (vehicle_t *)S->work;
+    const int nv = V->nv, nc = V->nc;
+    const double *imp = S->in + 6 * nc;
+    double *seen = S->st + 2 * nv;
+    int i, j, changed = 0, fresh = 0;
+    if (hi < 6 * nc) return 0;   /* no impulse input among those set */
+    for (j = 0; j < nc; j++)
+        if (imp[j] != seen[j]) {
+            changed = 1;
+            if (imp[j] != 0.0) fresh = 1;
+        }
+    if (!changed) return 0;
+    if (fresh)
+        for (i = 0; i < nv; i++) {
+            double s = 0.0;
+            for (j = 0; j < nc; j++) {
+                const int now = imp[j] != seen[j] && imp[j] != 0.0;
+                s += V->jump[(size_t)i * nc + j] * (now ? imp[j] : 0.0);
+            }
+            S->st[nv + i] += s;
+        }
+    memcpy(seen, imp, sizeof(double) * (size_t)nc);
+    return 1;
 }
 
 static void v_outputs(vb_instance_t *S)
@@ -432,4 +556,4 @@ static int v_output_derivative(vb_instance_t *S, int slot, int order, double *va
 
 const vb_unit_ops_t vb_vehicle_ops = {
     1, v_nstate, v_create, v_destroy, v_setup, v_init_state, v_step, v_outputs,
-    v_output_derivative};
+    v_inputs_set, v_output_derivative};
