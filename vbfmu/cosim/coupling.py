@@ -177,32 +177,17 @@ class Coupling:
         def names(prefixes):
             return [f"{p}_{j}" for p in prefixes for j in J]
 
-        vin = names(("w", "wd"))
-        if order >= 1:
-            vin += names(("der_w", "der_wd"))
-        if order >= 2:
-            vin += names(("der2_w", "der2_wd"))
-        gin = names(("F",))
-        if order >= 1:
-            gin += names(("der_F",))
-        if order >= 2:
-            gin += names(("der2_F",))
-        for unit, needed in ((vehicle, vin), (ground, gin)):
-            missing = [x for x in needed if not unit.has(x)]
-            if missing and order == 2 and all(m.startswith("der2_") for m in missing):
-                from ..errors import FmuCallError
-
-                raise FmuCallError(unit.name, "variable lookup",
-                                   "no second-rate inputs (der2_*): extrapolation order 2 "
-                                   "needs them; use master.extrapolation <= 1")
-        self.veh_in = vehicle.real_port(vin)
-        self.veh_out = vehicle.real_port(names(("F", "der_F")))
+        # inputs with their rates: through fmi2SetRealInputDerivatives when the FMU can
+        # interpolate inputs, else through its der_*/der2_* rate inputs (SlaveBase
+        # .input_port); outputs with their rates likewise (output_port)
+        self.veh_in = vehicle.input_port(names(("w", "wd")), order)
+        self.veh_out = vehicle.output_port(names(("F",)))
         self.veh_pos = vehicle.real_port(names(("x", "v")))
         self.veh_state = vehicle.real_port(list(dofs) + [f"{d}_dot" for d in dofs]) \
             if dofs else None
-        self.gnd_in = ground.real_port(gin)
+        self.gnd_in = ground.input_port(names(("F",)), order)
         self.gnd_pos = ground.real_port(names(("x", "v")))
-        self.gnd_out = ground.real_port(names(("w", "wd", "der_w", "der_wd")))
+        self.gnd_out = ground.output_port(names(("w", "wd")))
         self.gnd_state = ground.real_port([f"q{i}" for i in range(1, n + 1)]
                                           + [f"qd{i}" for i in range(1, n + 1)]) if n else None
         self.impulse = vehicle.real_port(names(("impulse",))) if vehicle.has("impulse_1") \

@@ -346,6 +346,9 @@ class _FmiOutputDerivativePort(RealPort):
         res = self._get(s._component, self._vr, self._m, self._cbuf)
         if res > 1:
             raise s._error("fmi2GetReal", res)
+        if not s._step_mode:   # FMI allows the call only after initialization: rates 0
+            self.buffer[self._m:] = 0.0
+            return self.buffer
         res = self._getd(s._component, self._vr, self._m, self._order, self._rates)
         if res > 1:
             raise s._error("fmi2GetRealOutputDerivatives", res)
@@ -384,6 +387,7 @@ class FmuSlave(SlaveBase):
         self._fmu = None
         self._component = None
         self._initialized = False
+        self._step_mode = False   # initialization mode left (output derivatives allowed)
         self._log = collections.deque(maxlen=20)
         if not path.is_file():
             raise FmuCallError(self.name, "load", f"file not found: {path}")
@@ -485,6 +489,7 @@ class FmuSlave(SlaveBase):
 
     def exit_initialization(self):
         self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self._step_mode = True
 
     def getReal(self, names) -> np.ndarray:
         return np.array(self._call("fmi2GetReal", self._fmu.getReal,
