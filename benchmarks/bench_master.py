@@ -39,6 +39,13 @@ class _NullPort(RealPort):
     def send(self):
         pass
 
+    def into(self, row):
+        row[:] = self.buffer
+
+        def read():   # an FMU port writes the row itself: nothing left for the master
+            pass
+        return read
+
 
 class NullSlave(SlaveBase):
     """A slave that costs nothing: every variable is a constant (outputs 1e-3)."""

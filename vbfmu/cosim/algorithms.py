@@ -112,12 +112,18 @@ class _FlatLoop(Algorithm):
         # the hot loop, flattened: bound methods and objects looked up once
         self._fast = (c.vring, c.gring, c.to_vehicle, c.to_ground, c.veh_in, c.gnd_in,
                       c.vehicle.doStep, c.ground.doStep)
-        self._n = 0  # fast-path steps, each one doStep per unit
+        self._n = [0]  # fast-path steps, each one doStep per unit
+        # the step as a closure over those objects: what _step_impl does, with no
+        # attribute lookups left (the master's own cost per step is what it saves)
+        self._step_impl = self._compile()
+
+    def _compile(self):
+        return type(self)._step_impl.__get__(self)
 
     def counts(self) -> dict:
         k = dict(self.counters)
-        k["doStep_vehicle"] += self._n
-        k["doStep_ground"] += self._n
+        k["doStep_vehicle"] += self._n[0]
+        k["doStep_ground"] += self._n[0]
         return k
 
 
@@ -139,7 +145,26 @@ class GaussSeidel(_FlatLoop):
         gin.send()
         gstep(t, h)
         to_v.push(gring.read(t1))
-        self._n += 1
+        self._n[0] += 1
+
+    def _compile(self):
+        vring, gring, to_v, to_g, vin, gin, vstep, gstep = self._fast
+        vfill, vsend, vread, vpush = to_v.fill, vin.send, vring.read, to_v.push
+        gfill, gsend, gread, gpush = to_g.fill, gin.send, gring.read, to_g.push
+        n = self._n
+
+        def step(t, t1):
+            h = t1 - t
+            vfill(t)
+            vsend()
+            vstep(t, h)
+            gpush(vread(t1))
+            gfill(t)
+            gsend()
+            gstep(t, h)
+            vpush(gread(t1))
+            n[0] += 1
+        return step
 
 
 @register
@@ -158,7 +183,7 @@ class Jacobi(_FlatLoop):
         h = t1 - t
         vstep(t, h)
         gstep(t, h)
-        self._n += 1
+        self._n[0] += 1
         to_g.push(vring.read(t1))
         to_v.push(gring.read(t1))
 

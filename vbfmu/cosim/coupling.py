@@ -43,6 +43,7 @@ class _Ring:
         self.rows = np.zeros((RING, length))
         self.flat = self.rows.reshape(-1)
         self.row = [self.rows[i] for i in range(RING)]  # views, made once
+        self.readers = [port.into(r) for r in self.row]  # the port fills row s directly
         self.times = [float("nan")] * RING
         self.newest = 0
         self._next = [(i + 1) % RING for i in range(RING)]
@@ -50,7 +51,7 @@ class _Ring:
     def read(self, t: float, replace: bool = False) -> int:
         """Read the unit's outputs at ``t`` into the next slot (or over the newest)."""
         s = self.newest if replace else self._next[self.newest]
-        np.copyto(self.row[s], self.port.get())
+        self.readers[s]()
         self.times[s] = t
         self.newest = s
         return s
@@ -79,6 +80,8 @@ class _Link:
         self.dest = dest
         self.samples: list[int] = []  # ring slots since the last reset, newest last
         self._cache: dict = {}
+        # on the regular grid: W by (newest slot, number of samples, newest at tk)
+        self._grid: list = [None] * (RING * (RING + 1) * 2)
         #: set by the master: the samples and the step lie on the regular grid (uniform
         #: spacing h), so the slots alone identify the pattern of sample times
         self.regular = False
@@ -135,17 +138,20 @@ class _Link:
         if self.regular and samples:
             # samples are consecutive ring slots ending at the newest one
             newest = samples[-1]
-            key = (newest, len(samples), times[newest] == tk)
+            key = (newest * (RING + 1) + len(samples)) * 2 + (times[newest] == tk)
+            W = self._grid[key]
+            if W is None:
+                W = self._grid[key] = self._matrix(tk)
         else:
             key = (None, *samples, *(round(times[s] - tk, 13) for s in samples))
-        W = self._cache.get(key)
-        if W is None:
-            if not self.samples:
-                raise RuntimeError("no sample to extrapolate from")
-            W = self._matrix(tk)
-            if len(self._cache) > 64:
-                self._cache.clear()
-            self._cache[key] = W
+            W = self._cache.get(key)
+            if W is None:
+                if not self.samples:
+                    raise RuntimeError("no sample to extrapolate from")
+                W = self._matrix(tk)
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                self._cache[key] = W
         np.dot(W, self.ring.flat, out=self.dest)
 
 

@@ -125,5 +125,12 @@ class _OutputPort(RealPort):
         np.take(self._model.output_values(), self._idx, out=self.buffer)
         return self.buffer
 
+    def into(self, row):
+        model, idx = self._model, self._idx
+
+        def read():
+            np.take(model.output_values(), idx, out=row)
+        return read
+
     def send(self) -> None:
         raise FmuCallError(self.slave.name, "fmi2SetReal", "outputs cannot be set")

@@ -39,6 +39,9 @@ from .settings import MasterSettings
 __all__ = ["IMPULSE", "MERGE", "Master", "RESET", "STOP", "communication_points",
            "ground_leave_times"]
 
+#: the loop looks at stop requests (Ctrl-C, SIGTERM) at least every this many steps
+STOP_CHECK = 256
+
 
 class Master:
     """Runs one co-simulation of a vehicle unit and a ground unit.
@@ -168,11 +171,19 @@ class Master:
         regular = regular_steps(self.tc, self.settings.step)
         links = (c.to_vehicle, c.to_ground)
         is_regular = False
+        # the steps where something besides stepping happens (regularity changes, an
+        # event, observers after it, a stop check at least every STOP_CHECK steps); the
+        # steps between them run in a bare loop
+        nsteps = npts - 1
+        marks = sorted({i for i in range(nsteps) if kinds[i] or (i + 1) in hooks
+                        or i % STOP_CHECK == 0 or regular[i] is not regular[i - 1]})
+        ends = marks[1:] + [nsteps]
         status, message = "success", "co-simulation finished"
         i = 0
         try:
             with StopSignals() as stop:
-                for i in range(npts - 1):
+                for b, e in zip(marks, ends, strict=True):
+                    i = b
                     if regular[i] is not is_regular:
                         is_regular = regular[i]
                         for lk in links:
@@ -186,6 +197,8 @@ class Master:
                             o.at(self, i + 1)
                     if stop.requested:
                         raise KeyboardInterrupt(stop.requested)
+                    for i in range(b + 1, e):      # nothing but steps in between
+                        step(tc[i], tc[i + 1])
                 else:
                     i = npts - 1
             if tc[-1] < self.sc.t_end - MERGE * self.settings.step:

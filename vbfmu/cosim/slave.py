@@ -252,6 +252,33 @@ class RealPort:
         self.buffer[:] = values
         self.send()
 
+    def into(self, row: np.ndarray):
+        """A callable without arguments that reads the variables into ``row`` (a
+        contiguous float64 array of their length): the master's rings take the outputs
+        this way, an FMU port writes them there directly."""
+        def read():
+            np.copyto(row, self.get())
+        return read
+
+
+def _row_pointer(row: np.ndarray, offset: int = 0):
+    if row.dtype != np.float64 or not row.flags.c_contiguous:
+        raise ValueError("a port reads into contiguous float64 rows only")
+    return ctypes.cast(row.ctypes.data + 8 * offset, ctypes.POINTER(ctypes.c_double))
+
+
+_c_double = ctypes.c_double
+
+
+def _raw_function(slave: FmuSlave, name: str):
+    """A fresh pointer to the FMU's function ``name`` without argument types: called with
+    ctypes objects built once (component, sizes, arrays), a call converts nothing (half
+    the cost of fmpy's typed pointers, which convert every argument on every call)."""
+    dll = slave._fmu.dll
+    fn = dll._FuncPtr((name, dll))
+    fn.restype = ctypes.c_int
+    return fn
+
 
 class _FmiRealPort(RealPort):
     """:class:`RealPort` calling fmi2GetReal/fmi2SetReal directly on ctypes arrays."""
@@ -260,26 +287,35 @@ class _FmiRealPort(RealPort):
         n = len(names)
         self.slave = slave
         self.names = names
-        self._n = n
+        self._n = ctypes.c_size_t(n)
+        self._c = ctypes.c_void_p(slave._component)
         self._vr = (ctypes.c_uint * n)(*[slave.vr[x] for x in names])
         self._cbuf = (ctypes.c_double * n)()
         self.buffer = np.ctypeslib.as_array(self._cbuf)
-        fns = slave._fmu._functions
-        self._get = fns["fmi2GetReal"]
-        self._set = fns["fmi2SetReal"]
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._set = _raw_function(slave, "fmi2SetReal")
 
     def get(self) -> np.ndarray:
-        s = self.slave
-        res = self._get(s._component, self._vr, self._n, self._cbuf)
+        res = self._get(self._c, self._vr, self._n, self._cbuf)
         if res > 1:
-            raise s._error("fmi2GetReal", res)
+            raise self.slave._error("fmi2GetReal", res)
         return self.buffer
 
     def send(self) -> None:
-        s = self.slave
-        res = self._set(s._component, self._vr, self._n, self._cbuf)
+        res = self._set(self._c, self._vr, self._n, self._cbuf)
         if res > 1:
-            raise s._error("fmi2SetReal", res)
+            raise self.slave._error("fmi2SetReal", res)
+
+    def into(self, row: np.ndarray):
+        fn, c, vr, n, ptr, slave = self._get, self._c, self._vr, self._n, _row_pointer(row), \
+            self.slave
+
+        def read():
+            res = fn(c, vr, n, ptr)
+            if res > 1:
+                raise slave._error("fmi2GetReal", res)
+        read.keep = row   # the pointer's memory
+        return read
 
 
 class _FmiInputDerivativePort(RealPort):
@@ -291,7 +327,8 @@ class _FmiInputDerivativePort(RealPort):
         m = len(names)
         self.slave = slave
         self.names = names
-        self._m, self._nd = m, m * order
+        self._c = ctypes.c_void_p(slave._component)
+        self._m, self._nd = ctypes.c_size_t(m), ctypes.c_size_t(m * order)
         self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
         self._dvr = (ctypes.c_uint * (m * order))(*([slave.vr[x] for x in names] * order))
         self._order = (ctypes.c_int * (m * order))(*[k for k in range(1, order + 1)
@@ -299,28 +336,24 @@ class _FmiInputDerivativePort(RealPort):
         self._cbuf = (ctypes.c_double * (m * (order + 1)))()
         self._rates = (ctypes.c_double * (m * order)).from_buffer(self._cbuf, 8 * m)
         self.buffer = np.ctypeslib.as_array(self._cbuf)
-        fns = slave._fmu._functions
-        self._get = fns["fmi2GetReal"]
-        self._set = fns["fmi2SetReal"]
-        self._setd = fns["fmi2SetRealInputDerivatives"]
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._set = _raw_function(slave, "fmi2SetReal")
+        self._setd = _raw_function(slave, "fmi2SetRealInputDerivatives")
 
     def get(self) -> np.ndarray:
         """Reads the values back (an FMU gives no input rates)."""
-        s = self.slave
-        res = self._get(s._component, self._vr, self._m, self._cbuf)
+        res = self._get(self._c, self._vr, self._m, self._cbuf)
         if res > 1:
-            raise s._error("fmi2GetReal", res)
+            raise self.slave._error("fmi2GetReal", res)
         return self.buffer
 
     def send(self) -> None:
-        s = self.slave
-        res = self._set(s._component, self._vr, self._m, self._cbuf)
+        res = self._set(self._c, self._vr, self._m, self._cbuf)
         if res > 1:
-            raise s._error("fmi2SetReal", res)
-        if self._nd:
-            res = self._setd(s._component, self._dvr, self._nd, self._order, self._rates)
-            if res > 1:
-                raise s._error("fmi2SetRealInputDerivatives", res)
+            raise self.slave._error("fmi2SetReal", res)
+        res = self._setd(self._c, self._dvr, self._nd, self._order, self._rates)
+        if res > 1:
+            raise self.slave._error("fmi2SetRealInputDerivatives", res)
 
 
 class _FmiOutputDerivativePort(RealPort):
@@ -331,31 +364,50 @@ class _FmiOutputDerivativePort(RealPort):
         m = len(names)
         self.slave = slave
         self.names = names
-        self._m = m
+        self._c = ctypes.c_void_p(slave._component)
+        self._m = ctypes.c_size_t(m)
         self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
         self._order = (ctypes.c_int * m)(*([1] * m))
         self._cbuf = (ctypes.c_double * (2 * m))()
         self._rates = (ctypes.c_double * m).from_buffer(self._cbuf, 8 * m)
         self.buffer = np.ctypeslib.as_array(self._cbuf)
-        fns = slave._fmu._functions
-        self._get = fns["fmi2GetReal"]
-        self._getd = fns["fmi2GetRealOutputDerivatives"]
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._getd = _raw_function(slave, "fmi2GetRealOutputDerivatives")
 
     def get(self) -> np.ndarray:
         s = self.slave
-        res = self._get(s._component, self._vr, self._m, self._cbuf)
+        res = self._get(self._c, self._vr, self._m, self._cbuf)
         if res > 1:
             raise s._error("fmi2GetReal", res)
         if not s._step_mode:   # FMI allows the call only after initialization: rates 0
-            self.buffer[self._m:] = 0.0
+            self.buffer[len(self.names):] = 0.0
             return self.buffer
-        res = self._getd(s._component, self._vr, self._m, self._order, self._rates)
+        res = self._getd(self._c, self._vr, self._m, self._order, self._rates)
         if res > 1:
             raise s._error("fmi2GetRealOutputDerivatives", res)
         return self.buffer
 
     def send(self) -> None:
         raise FmuCallError(self.slave.name, "fmi2SetReal", "outputs cannot be set")
+
+    def into(self, row: np.ndarray):
+        m = len(self.names)
+        get, getd, c, vr, n, order = self._get, self._getd, self._c, self._vr, self._m, \
+            self._order
+        vals, rates, s = _row_pointer(row), _row_pointer(row, m), self.slave
+
+        def read():
+            res = get(c, vr, n, vals)
+            if res > 1:
+                raise s._error("fmi2GetReal", res)
+            if not s._step_mode:
+                row[m:] = 0.0
+                return
+            res = getd(c, vr, n, order, rates)
+            if res > 1:
+                raise s._error("fmi2GetRealOutputDerivatives", res)
+        read.keep = row
+        return read
 
 
 class FmuSlave(SlaveBase):
@@ -414,7 +466,8 @@ class FmuSlave(SlaveBase):
                                   instanceName=self.name)
             self._fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
             self._component = self._fmu.component
-            self._dostep_fn = self._fmu._functions["fmi2DoStep"]
+            self._dostep_fn = _raw_function(self, "fmi2DoStep")   # untyped: see there
+            self._c = ctypes.c_void_p(self._component)
         except FmuCallError:
             self._cleanup()
             raise
@@ -500,7 +553,7 @@ class FmuSlave(SlaveBase):
                    [float(v) for v in values])
 
     def doStep(self, t: float, h: float) -> None:
-        res = self._dostep_fn(self._component, t, h, 1)
+        res = self._dostep_fn(self._c, _c_double(t), _c_double(h), 1)
         if res > 1:
             raise self._error("fmi2DoStep", res)
 
