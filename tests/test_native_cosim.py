@@ -156,3 +156,35 @@ def test_the_default_backend_is_native_where_a_compiler_is(seed, monkeypatch):
     monkeypatch.delenv("CC", raising=False)
     assert resolve_backend("auto") == "pythonfmu"
     assert resolve_backend("pythonfmu") == "pythonfmu"
+
+
+def test_the_comfort_psd_is_scipy_welch_without_scipy():
+    """Every run writes the comfort PSD: numpy's Welch, equal to scipy.signal.welch (whose
+    import alone cost ~0.5 s per run)."""
+    from scipy.signal import welch
+
+    from vbfmu.analysis.comfort import welch_psd
+
+    rng = np.random.default_rng(4)
+    for n, seg in ((7, None), (100, None), (1000, 0.5), (4097, None), (4097, 0.013)):
+        a = rng.normal(size=n) + 3.0
+        f, G = welch_psd(a, 200.0, seg)
+        nper = max(min(256, n), n // 4) if seg is None else int(round(seg * 200.0))
+        nper = min(max(8, min(nper, n)), n)
+        f2, G2 = welch(a, fs=200.0, window="hann", nperseg=nper, noverlap=nper // 2,
+                       detrend="constant", scaling="density")
+        assert np.array_equal(f, f2)
+        assert np.abs(G - G2).max() <= 1e-14 * np.abs(G2).max()
+
+
+def test_a_run_does_not_import_scipy_signal(tmp_path):
+    import subprocess
+    import sys
+
+    code = ("import sys; from vbfmu.cli import main; "
+            f"rc = main(['run', {str(SEED)!r}, '--out', {str(tmp_path / 'o')!r}, '--no-plots', "
+            f"'--quiet', '--fmu-dir', {str(tmp_path / 'f')!r}, '--backend', 'inprocess']); "
+            "print(rc, 'scipy.signal' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=300, check=True).stdout.split()
+    assert out == ["0", "False"], out

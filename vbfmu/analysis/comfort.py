@@ -114,17 +114,25 @@ def welch_psd(a, fs: float, segment: float | None = None):
     G : ndarray
         PSD [unit^2/Hz], so that ``int G df`` is the variance.
     """
-    from scipy.signal import welch
-
     a = np.asarray(a, dtype=float)
     n = a.size
     if segment is None:
         nper = max(min(256, n), n // 4)
     else:
         nper = int(round(segment * fs))
-    nper = max(8, min(nper, n))
-    return welch(a, fs=fs, window="hann", nperseg=nper, noverlap=nper // 2,
-                 detrend="constant", scaling="density")
+    nper = min(max(8, min(nper, n)), n)
+    # what scipy.signal.welch(a, fs, "hann", nper, nper // 2, detrend="constant",
+    # scaling="density") computes, in numpy (importing scipy.signal costs ~0.5 s, every
+    # run writes this PSD)
+    step = nper - nper // 2
+    nseg = (n - nper) // step + 1
+    seg = a[np.arange(nper)[None, :] + step * np.arange(nseg)[:, None]]
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    win = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(nper) / nper)   # periodic Hann
+    X = np.fft.rfft(seg * win, axis=1)
+    P = (X.real**2 + X.imag**2) / (fs * np.sum(win * win))
+    P[:, 1:nper // 2 + (nper % 2)] *= 2.0        # one-sided: all but DC (and Nyquist)
+    return np.fft.rfftfreq(nper, 1.0 / fs), P.mean(axis=0)
 
 
 def weighted_rms_from_psd(f, G) -> float:

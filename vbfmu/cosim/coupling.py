@@ -152,7 +152,7 @@ class _Link:
                 if len(self._cache) > 64:
                     self._cache.clear()
                 self._cache[key] = W
-        np.dot(W, self.ring.flat, out=self.dest)
+        W.dot(self.ring.flat, out=self.dest)   # the method: no dispatch layer
 
 
 class Coupling:

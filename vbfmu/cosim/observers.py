@@ -165,7 +165,8 @@ class StabilityMonitor(Observer):
                     and last[-1] > 1e3 * last[0]:
                 return (f"energy rose monotonically by x{last[-1] / last[0]:.3g} "
                         f"in {8 * self.window} steps")
-        if len(s) > 65:
+        # max(s[:-64]) >= s[-65]: only a rise past 1e6 s[-65] needs the (O(len)) max
+        if len(s) > 65 and not E <= 1e6 * s[-65]:
             before = max(s[:-64])
             if before > 0 and E > 1e6 * before:
                 return f"energy grew x{E / before:.3g} in {64 * self.window} steps"
