@@ -188,3 +188,53 @@ def test_a_run_does_not_import_scipy_signal(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=300, check=True).stdout.split()
     assert out == ["0", "False"], out
+
+
+def test_native_fmus_are_cached_like_pythonfmu(tmp_path):
+    """Reused when up to date; rebuilt (same file) when a start value changes, unless
+    ``exact=False``; a structural change is a new file; ``force`` rebuilds."""
+    from fmpy import read_model_description
+    from fmu_helpers import seed_scenario
+
+    from vbfmu.fmu import ensure_fmus
+    from vbfmu.fmu.build import fmu_keys
+
+    def start(path, name):
+        md = read_model_description(str(path))
+        return next(float(v.start) for v in md.modelVariables if v.name == name)
+
+    sc = seed_scenario()
+    first = ensure_fmus(sc, tmp_path, backend="native")
+    stamp = {k: p.stat().st_mtime_ns for k, p in first.items()}
+    assert {k: p.stat().st_mtime_ns for k, p in ensure_fmus(sc, tmp_path, backend="native")
+            .items()} == stamp
+    assert set(fmu_keys(first["bridge"])) == {"key", "structural_key"}
+    sc2 = seed_scenario(bridge={"L": 300.0, "rho": 800.0, "EI": 7e8, "n_modes": 3})
+    b2 = ensure_fmus(sc2, tmp_path, backend="native")["bridge"]
+    assert b2 == first["bridge"] and start(b2, "L") == 300.0
+    sc3 = seed_scenario(bridge={"L": 350.0, "rho": 800.0, "EI": 7e8, "n_modes": 3})
+    b3 = ensure_fmus(sc3, tmp_path, backend="native", exact=False)["bridge"]
+    assert start(b3, "L") == 300.0
+    sc5 = seed_scenario(bridge={"L": 400.0, "rho": 800.0, "EI": 7e8, "n_modes": 5})
+    assert ensure_fmus(sc5, tmp_path, backend="native")["bridge"].name == \
+        "bridge_clamped-clamped_cosine_n5_nc2_native.fmu"
+    before = first["vehicle"].stat().st_mtime_ns
+    ensure_fmus(sc, tmp_path, backend="native", force=True)
+    assert first["vehicle"].stat().st_mtime_ns != before
+
+
+def test_the_experiments_fmu_backend_section_decides(tmp_path):
+    import yaml
+
+    from vbfmu.cli import main
+
+    data = yaml.safe_load(SEED.read_text())
+    data["time"] = {"t_end": 0.5, "output_dt": 0.01}
+    for backend in ("native", "inprocess"):
+        data["fmu"] = {"backend": backend}
+        exp = tmp_path / f"{backend}.yaml"
+        exp.write_text(yaml.safe_dump(data))
+        out = tmp_path / backend
+        assert main(["run", str(exp), "--out", str(out), "--no-plots", "--quiet",
+                     "--fmu-dir", str(tmp_path / "fmus")]) == 0
+        assert json.loads((out / "summary.json").read_text())["backend"] == backend
