@@ -121,29 +121,34 @@ def test_the_seed_crossings_keep_their_accuracy_with_native_fmus(path, tmp_path)
     assert all(x < lim for x, lim in zip(err, limits, strict=True)), err
 
 
-@pytest.mark.parametrize("backend", ["native", "pythonfmu"])
-def test_cli_builds_and_runs_the_seed_with_either_backend(backend, tmp_path):
+@pytest.mark.parametrize("path", [SEED, IMPULSE], ids=["seed", "impulse"])
+def test_cli_builds_and_runs_the_seed_experiments_with_both_backends(path, tmp_path):
     """What CI runs: ``vbfmu build EXP --backend B`` then ``vbfmu run EXP --backend B
-    --fmu-dir DIR``; summary.json records the backend and the FMU files, and both
-    backends' FMUs sit side by side in one folder."""
+    --fmu-dir DIR`` for both backends; summary.json records the backend and the FMU
+    files, both backends' FMUs sit side by side in one folder, and the two runs agree."""
     from vbfmu.cli import main
+    from vbfmu.results import SimulationResult
 
     fmus = tmp_path / "fmus"
-    assert main(["build", str(SEED), "--out", str(fmus), "--backend", backend]) == 0
-    suffix = "_native" if backend == "native" else ""
-    assert (fmus / f"vehicle_rigid_2dof{suffix}.fmu").is_file()
-    assert (fmus / f"bridge_clamped-clamped_cosine_n3_nc2{suffix}.fmu").is_file()
-    out = tmp_path / "run"
-    assert main(["run", str(SEED), "--backend", backend, "--fmu-dir", str(fmus), "--out",
-                 str(out), "--no-plots", "--quiet"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    assert summary["backend"] == backend and summary["status"] == "success"
-    assert summary["fmus"]["vehicle"].endswith(f"vehicle_rigid_2dof{suffix}.fmu")
-    assert summary["fmus"]["ground"].endswith(f"bridge_clamped-clamped_cosine_n3_nc2{suffix}"
-                                              ".fmu")
-    assert sorted(p.name for p in fmus.glob("*.fmu")) == sorted(
-        [f"vehicle_rigid_2dof{suffix}.fmu", f"bridge_clamped-clamped_cosine_n3_nc2{suffix}"
-         ".fmu"])
+    runs = {}
+    for backend in ("native", "pythonfmu"):
+        assert main(["build", str(path), "--out", str(fmus), "--backend", backend]) == 0
+        suffix = "_native" if backend == "native" else ""
+        out = tmp_path / backend
+        assert main(["run", str(path), "--backend", backend, "--fmu-dir", str(fmus),
+                     "--out", str(out), "--no-plots", "--quiet"]) == 0
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["backend"] == backend and summary["status"] == "success"
+        assert summary["fmus"]["vehicle"].endswith(f"vehicle_rigid_2dof{suffix}.fmu")
+        assert summary["fmus"]["ground"].endswith(
+            f"bridge_clamped-clamped_cosine_n3_nc2{suffix}.fmu")
+        runs[backend] = SimulationResult.read_csv(out / "results.csv")
+    assert sorted(p.name for p in fmus.glob("*.fmu")) == [
+        "bridge_clamped-clamped_cosine_n3_nc2.fmu",
+        "bridge_clamped-clamped_cosine_n3_nc2_native.fmu",
+        "vehicle_rigid_2dof.fmu", "vehicle_rigid_2dof_native.fmu"]
+    e = runs["native"].compare(runs["pythonfmu"])
+    assert max(e[k]["rel_peak"] for k in KEYS) <= 1e-9, {k: e[k]["rel_peak"] for k in KEYS}
 
 
 def test_the_default_backend_is_native_where_a_compiler_is(seed, monkeypatch):
