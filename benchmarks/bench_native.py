@@ -60,7 +60,8 @@ def exchange(path, start, ins, outs, n=20000, repeat=5):
     try:
         s.setup(0.0, start)
         s.exit_initialization()
-        pin, pout = s.input_port(ins, 2), s.output_port(outs)
+        pin = s.input_port(ins, [[f"der_{x}" for x in ins], [f"der2_{x}" for x in ins]])
+        pout = s.output_port(outs, [f"der_{x}" for x in outs])
         row = np.zeros(pout.buffer.size)
         read = pout.into(row)
         send, step = pin.send, s.doStep

@@ -48,7 +48,42 @@ SPECS = {
                                      road={"profile": "sine", "y0": 0.01, "Lr": 3.0}),
     "road": lambda: road_spec_of({"profile": "ramp", "height": 0.1, "length": 2.0,
                                   "x0": 1.0}),
+    "impulse": lambda: _impulse_spec(),
 }
+
+
+def _impulse_spec():
+    from fmu_helpers import REPO, seed_scenario
+
+    from vbfmu.fmu import impulse_spec
+
+    return impulse_spec(seed_scenario(REPO / "experiments" / "seed_bridge_impulse.yaml"),
+                        1e-3)
+
+
+def test_the_impulse_source_fires_at_t_imp_like_the_python_model(folder):
+    """impulse_j = I0_j from the first communication point at or after t_imp (within the
+    model's tolerance of a master's accumulated time), 0 before: both backends alike."""
+    from fmu_helpers import Slave
+
+    spec = _impulse_spec()
+    t_imp = spec.start_values["t_imp"]
+    rows = []
+    for which, path in enumerate(fmu_pair(spec, folder)):
+        s = Slave(path, f"imp{which}", {})
+        try:
+            out, t = [s.get(["impulse_1", "impulse_2"])], 0.0
+            h = t_imp / 7.0
+            for k in range(12):                  # t += h: lands a rounding off t_imp
+                s.fmu.doStep(t, h)
+                t += h
+                out.append(s.get(["impulse_1", "impulse_2"]))
+            rows.append(np.array(out))
+        finally:
+            s.close()
+    assert np.array_equal(rows[0], rows[1])
+    fired = np.flatnonzero(np.abs(rows[1]).sum(axis=1) > 0)
+    assert fired[0] == 7 and np.all(np.diff(fired) == 1)
 
 
 @pytest.mark.parametrize("kind", sorted(SPECS))

@@ -196,36 +196,35 @@ class SlaveBase:
         self.require(names)
         return RealPort(self, list(names))
 
-    def input_port(self, names, order: int) -> RealPort:
-        """Inputs ``names`` with their rates up to ``order`` (0, 1, 2): the port's buffer
-        is ``[values, rates, second rates]``. This default sets the rates through the
-        contact interface's rate inputs ``der_<name>``, ``der2_<name>``; an FMU that can
-        interpolate its inputs takes them through fmi2SetRealInputDerivatives instead
-        (:class:`FmuSlave`).
+    def input_port(self, names, rates=()) -> RealPort:
+        """Inputs ``names`` with their rates: ``rates[k - 1]`` names the input variables
+        that carry the ``k``-th rate of each (the contact interface's ``der_<name>``,
+        ``der2_<name>``); the port's buffer is ``[values, rates, second rates]``. This
+        default sets the rates through those variables; an FMU that can interpolate its
+        inputs takes them through fmi2SetRealInputDerivatives instead (:class:`FmuSlave`:
+        then the rate variables need not exist).
 
         Raises
         ------
         FmuCallError
-            A rate input is missing (order 2 without ``der2_*`` inputs: use a lower
-            extrapolation order).
+            A second-rate input is missing (use a lower extrapolation order), or any
+            other variable.
         """
         names = list(names)
-        full = names + [f"der_{n}" for n in names] * (order >= 1) \
-            + [f"der2_{n}" for n in names] * (order >= 2)
+        full = names + [x for group in rates for x in group]
         missing = [x for x in full if x not in self.variables]
-        if missing and order == 2 and all(m.startswith("der2_") for m in missing):
+        if missing and len(rates) == 2 and set(missing) <= set(rates[1]):
             raise FmuCallError(self.name, "variable lookup",
                                "no second-rate inputs (der2_*) and no "
                                "fmi2SetRealInputDerivatives: extrapolation order 2 needs "
                                "them; use master.extrapolation <= 1")
         return self.real_port(full)
 
-    def output_port(self, names) -> RealPort:
-        """Outputs ``names`` and their rates: the buffer is ``[values, rates]``. Through
-        the rate outputs ``der_<name>`` when the FMU has them (one call), else through
-        fmi2GetRealOutputDerivatives of order 1 (:class:`FmuSlave`)."""
-        names = list(names)
-        return self.real_port(names + [f"der_{n}" for n in names])
+    def output_port(self, names, rates) -> RealPort:
+        """Outputs ``names`` and their rates, the outputs ``rates`` (one per name): the
+        buffer is ``[values, rates]``. Through the rate outputs when the FMU has them (one
+        call), else through fmi2GetRealOutputDerivatives of order 1 (:class:`FmuSlave`)."""
+        return self.real_port(list(names) + list(rates))
 
 
 class RealPort:
@@ -570,18 +569,17 @@ class FmuSlave(SlaveBase):
         self.require(names)
         return _FmiRealPort(self, list(names))
 
-    def input_port(self, names, order: int) -> RealPort:
-        if order >= 1 and self.can_interpolate_inputs:
+    def input_port(self, names, rates=()) -> RealPort:
+        if rates and self.can_interpolate_inputs:
             self.require(names)
-            return _FmiInputDerivativePort(self, list(names), order)
-        return super().input_port(names, order)
+            return _FmiInputDerivativePort(self, list(names), len(rates))
+        return super().input_port(names, rates)
 
-    def output_port(self, names) -> RealPort:
-        names = list(names)
-        rates = [f"der_{n}" for n in names]
+    def output_port(self, names, rates) -> RealPort:
+        names, rates = list(names), list(rates)
         if (all(self.variables.get(r) == "output" for r in rates)
                 or self.max_output_derivative_order < 1):
-            return super().output_port(names)
+            return super().output_port(names, rates)
         self.require(names)
         return _FmiOutputDerivativePort(self, names)
 

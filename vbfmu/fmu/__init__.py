@@ -25,6 +25,8 @@ from .specs import (
     FmuSpec,
     bridge_spec,
     bridge_start_values,
+    impulse_spec,
+    impulse_start_values,
     road_spec,
     scenario_specs,
     vehicle_spec,
@@ -57,8 +59,10 @@ def fmu_file_name(spec: FmuSpec, backend: str) -> str:
         return file_name(spec)
     return spec.file_name
 
+
 __all__ = ["AUTO", "BACKENDS", "FmuSpec", "bridge_spec", "bridge_start_values", "cache_key",
-           "ensure_fmu", "ensure_fmus", "fmu_file_name", "fmu_key", "resolve_backend",
+           "ensure_fmu", "ensure_fmus", "fmu_file_name", "fmu_key", "impulse_spec",
+           "impulse_start_values", "resolve_backend",
            "road_spec", "scenario_specs", "vehicle_spec", "vehicle_start_values"]
 
 

@@ -9,7 +9,8 @@ registry definition, the bridge's or road's data) and compiles it with the C run
 """
 
 from .build import build_native, file_name, native_sources, unit_of
-from .generate import BridgeUnit, NativeBuildError, RoadUnit, VehicleUnit
+from .generate import BridgeUnit, ImpulseUnit, NativeBuildError, RoadUnit, VehicleUnit
 
-__all__ = ["BridgeUnit", "NativeBuildError", "RoadUnit", "VehicleUnit", "build_native",
+__all__ = ["BridgeUnit", "ImpulseUnit", "NativeBuildError", "RoadUnit", "VehicleUnit",
+           "build_native",
            "file_name", "native_sources", "unit_of"]

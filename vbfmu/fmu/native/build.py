@@ -32,6 +32,7 @@ from .generate import (
     RUNTIME_FILES,
     SOURCE_FILES,
     BridgeUnit,
+    ImpulseUnit,
     NativeBuildError,
     RoadUnit,
     VehicleUnit,
@@ -44,8 +45,8 @@ SUFFIX = "_native"
 
 
 def unit_of(spec: FmuSpec):
-    """The kernel data of ``spec``: :class:`VehicleUnit`, :class:`BridgeUnit` or
-    :class:`RoadUnit`."""
+    """The kernel data of ``spec``: :class:`VehicleUnit`, :class:`BridgeUnit`,
+    :class:`RoadUnit` or :class:`ImpulseUnit`."""
     st = spec.structure
     if spec.kind == "vehicle":
         from ...vehicles import VEHICLES
@@ -58,6 +59,8 @@ def unit_of(spec: FmuSpec):
                           st.get("road"))
     if spec.kind == "road":
         return RoadUnit(int(st["nc"]), st.get("road") or {"profile": "flat"})
+    if spec.kind == "impulse":
+        return ImpulseUnit(int(st["nc"]))
     raise NativeBuildError(f"unknown FMU kind {spec.kind!r}")
 
 

@@ -39,14 +39,14 @@ from pathlib import Path
 C_DIR = Path(__file__).resolve().parent / "c"
 #: runtime sources compiled into every native FMU (model.c is generated)
 RUNTIME_SOURCES = ("vbfmu_fmi2.c", "vbfmu_linalg.c", "vbfmu_vehicle.c", "vbfmu_bridge.c",
-                   "vbfmu_road.c")
+                   "vbfmu_road.c", "vbfmu_impulse.c")
 RUNTIME_FILES = RUNTIME_SOURCES + ("vbfmu_model.h", "vbfmu_runtime.h", "fmi2Functions.h",
                                    "fmi2FunctionTypes.h", "fmi2TypesPlatform.h",
                                    "LICENSE-FMI-headers.txt")
 #: every C source of an FMU, as listed in <SourceFiles>
 SOURCE_FILES = RUNTIME_SOURCES + ("model.c",)
 #: bump when the generated code or the build changes (part of the cache key)
-GENERATOR_VERSION = "2"
+GENERATOR_VERSION = "3"
 MINGW = "x86_64-w64-mingw32-gcc"
 #: DLLs a Windows binary may import (the system and the C runtime)
 WIN_SYSTEM_DLLS = re.compile(r"^(kernel32|msvcrt|ucrtbase|api-ms-win-[\w-]+)\.dll$", re.I)
@@ -110,6 +110,14 @@ class RoadUnit:
     kind: str = field(default="road", init=False)
 
 
+@dataclass(frozen=True)
+class ImpulseUnit:
+    """The impulse source: ``nc`` outputs ``impulse_j = I0_j`` from ``t_imp`` on."""
+
+    nc: int
+    kind: str = field(default="impulse", init=False)
+
+
 # ---------------------------------------------------------------------------------------
 # slots: where each variable lives in the kernel's arrays (role order of vbfmu_model.h)
 # ---------------------------------------------------------------------------------------
@@ -128,6 +136,9 @@ def role_layout(unit) -> dict[str, list[str]]:
         inp = _group(("w", "wd", "der_w", "der_wd", "der2_w", "der2_wd", "impulse"), nc)
         out = _group(("x", "v", "F", "der_F"), nc) + dofs + [f"{d}_dot" for d in dofs]
         return {"parameter": par, "input": inp, "output": out}
+    if unit.kind == "impulse":
+        return {"parameter": ["t_imp"] + _group(("I0",), unit.nc), "input": [],
+                "output": _group(("impulse",), unit.nc)}
     inp = _group(("x", "v", "F", "der_F", "der2_F"), unit.nc)
     out = _group(("w", "wd", "der_w", "der_wd"), unit.nc)
     if unit.kind == "bridge":
@@ -422,6 +433,9 @@ def _unit_c(unit) -> tuple[str, str, str]:
     if unit.kind == "road":
         code, name = _road_c(unit.spec, unit.nc, "road")
         return code, "VB_UNIT_ROAD", f"&{name}"
+    if unit.kind == "impulse":
+        code = f"static const vb_impulse_data_t unit_data = {{{int(unit.nc)}}};\n"
+        return code, "VB_UNIT_IMPULSE", "&unit_data"
     raise NativeBuildError(f"unknown unit kind {unit.kind!r}")
 
 

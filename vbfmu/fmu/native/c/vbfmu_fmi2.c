@@ -198,6 +198,7 @@ static const vb_unit_ops_t *unit_ops(int kind)
     case VB_UNIT_VEHICLE: return &vb_vehicle_ops;
     case VB_UNIT_BRIDGE: return &vb_bridge_ops;
     case VB_UNIT_ROAD: return &vb_road_ops;
+    case VB_UNIT_IMPULSE: return &vb_impulse_ops;
     default: return NULL;
     }
 }

@@ -25,6 +25,9 @@
  *   road     par: none
  *            in:  x[nc], v[nc], F[nc], der_F[nc], der2_F[nc]
  *            out: w[nc], wd[nc], der_w[nc], der_wd[nc]
+ *   impulse  par: t_imp, I0[nc]
+ *            in:  none
+ *            out: impulse[nc]
  *
  * Parameter bounds (checked in this order at fmi2ExitInitializationMode, after the
  * finiteness of every Real parameter): bound b of VB_GT, VB_GE, VB_LT, VB_LE applies
@@ -46,7 +49,7 @@ enum { VB_REAL = 0, VB_BOOLEAN = 1 };
 enum { VB_PARAMETER = 0, VB_INPUT = 1, VB_OUTPUT = 2 };
 enum { VB_FIXED = 0, VB_CONTINUOUS = 1 };
 enum { VB_GT = 0, VB_GE = 1, VB_LT = 2, VB_LE = 3 };
-enum { VB_UNIT_VEHICLE = 1, VB_UNIT_BRIDGE = 2, VB_UNIT_ROAD = 3 };
+enum { VB_UNIT_VEHICLE = 1, VB_UNIT_BRIDGE = 2, VB_UNIT_ROAD = 3, VB_UNIT_IMPULSE = 4 };
 
 typedef struct {
     const char *name;
@@ -110,13 +113,18 @@ typedef struct {
 } vb_bridge_data_t;
 
 typedef struct {
+    int nc;
+} vb_impulse_data_t;
+
+typedef struct {
     const char *model_identifier;
     const char *guid;
     int kind;                       /* VB_UNIT_* */
     unsigned int nvars;
     const vb_variable_t *vars;      /* vars[vr] */
     int npar, nin, nout;
-    const void *unit;               /* vb_vehicle_data_t, vb_bridge_data_t, vb_road_data_t */
+    const void *unit;               /* vb_vehicle_data_t, vb_bridge_data_t, vb_road_data_t,
+                                       vb_impulse_data_t */
 } vb_model_t;
 
 /* defined in the generated model.c */

@@ -101,6 +101,7 @@ void vb_road_profile(const vb_road_data_t *d, double x, double *out);
 extern const vb_unit_ops_t vb_vehicle_ops;
 extern const vb_unit_ops_t vb_bridge_ops;
 extern const vb_unit_ops_t vb_road_ops;
+extern const vb_unit_ops_t vb_impulse_ops;
 
 /* ---------------------------------------------------------------------------------- */
 /* linear algebra (row-major, dense, double; vbfmu_linalg.c)                            */
