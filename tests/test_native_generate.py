@@ -74,7 +74,7 @@ def test_the_impulse_source_fires_at_t_imp_like_the_python_model(folder):
         try:
             out, t = [s.get(["impulse_1", "impulse_2"])], 0.0
             h = t_imp / 7.0
-            for k in range(12):                  # t += h: lands a rounding off t_imp
+            for _ in range(12):                  # t += h: lands a rounding off t_imp
                 s.fmu.doStep(t, h)
                 t += h
                 out.append(s.get(["impulse_1", "impulse_2"]))
