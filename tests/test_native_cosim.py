@@ -157,9 +157,13 @@ def test_the_default_backend_is_native_where_a_compiler_is(seed, monkeypatch):
 
     assert FmuSettings().backend == "auto"
     assert resolve_backend("auto") == "native"
+    from vbfmu.ssp import default_backend
+
+    assert default_backend() == "native"
     monkeypatch.setenv("PATH", "/nonexistent")
     monkeypatch.delenv("CC", raising=False)
     assert resolve_backend("auto") == "pythonfmu"
+    assert default_backend() == "pythonfmu"      # an SSP export without a compiler
     assert resolve_backend("pythonfmu") == "pythonfmu"
 
 

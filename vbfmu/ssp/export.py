@@ -16,12 +16,12 @@ from .xml import SSD_FILE
 
 
 def default_backend() -> str:
-    """The backend an export uses unless told: ``native`` where
-    :data:`vbfmu.fmu.BACKENDS` has it (FMUs that need nothing of the host), else
-    ``pythonfmu``."""
-    from ..fmu import BACKENDS
+    """The backend an export uses unless told: ``native`` where it can be built (a C
+    compiler is installed: FMUs that need nothing of the host), else ``pythonfmu``
+    (:func:`vbfmu.fmu.resolve_backend`)."""
+    from ..fmu import resolve_backend
 
-    return "native" if "native" in BACKENDS else "pythonfmu"
+    return resolve_backend("auto")
 
 
 def system_specs(scenario, step: float) -> dict:
