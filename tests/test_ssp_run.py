@@ -71,7 +71,7 @@ def test_cli_export_and_run(tmp_path, fmu_dir, capsys):
     assert main(["run", str(ssp), "--out", str(tmp_path / "a"), "--no-plots",
                  "--quiet"]) == 0
     assert main(["run", str(exp), "--out", str(tmp_path / "b"), "--no-plots",
-                 "--quiet"]) == 0
+                 "--quiet", "--backend", "pythonfmu", "--fmu-dir", str(fmu_dir)]) == 0
     a = (tmp_path / "a" / "results.csv").read_bytes()
     assert a == (tmp_path / "b" / "results.csv").read_bytes()
 

@@ -118,6 +118,7 @@ class _Ring:
         self.rows = np.zeros((RING, length))
         self.flat = self.rows.reshape(-1)
         self.row = [self.rows[i] for i in range(RING)]  # views, made once
+        self.readers = [port.into(r) for r in self.row]  # the port fills row s directly
         self.times = [float("nan")] * RING
         self.newest = 0
         self._next = [(i + 1) % RING for i in range(RING)]
@@ -125,7 +126,7 @@ class _Ring:
     def read(self, t: float, replace: bool = False) -> int:
         """Read the unit's outputs at ``t`` into the next slot (or over the newest)."""
         s = self.newest if replace else self._next[self.newest]
-        np.copyto(self.row[s], self.port.get())
+        self.readers[s]()
         self.times[s] = t
         self.newest = s
         return s
@@ -154,6 +155,8 @@ class _Link:
         self.dest = dest
         self.samples: list[int] = []  # ring slots since the last reset, newest last
         self._cache: dict = {}
+        # on the regular grid: W by (newest slot, number of samples, newest at tk)
+        self._grid: list = [None] * (RING * (RING + 1) * 2)
         #: set by the master: the samples and the step lie on the regular grid (uniform
         #: spacing h), so the slots alone identify the pattern of sample times
         self.regular = False
@@ -210,18 +213,21 @@ class _Link:
         if self.regular and samples:
             # samples are consecutive ring slots ending at the newest one
             newest = samples[-1]
-            key = (newest, len(samples), times[newest] == tk)
+            key = (newest * (RING + 1) + len(samples)) * 2 + (times[newest] == tk)
+            W = self._grid[key]
+            if W is None:
+                W = self._grid[key] = self._matrix(tk)
         else:
             key = (None, *samples, *(round(times[s] - tk, 13) for s in samples))
-        W = self._cache.get(key)
-        if W is None:
-            if not self.samples:
-                raise RuntimeError("no sample to extrapolate from")
-            W = self._matrix(tk)
-            if len(self._cache) > 64:
-                self._cache.clear()
-            self._cache[key] = W
-        np.dot(W, self.ring.flat, out=self.dest)
+            W = self._cache.get(key)
+            if W is None:
+                if not self.samples:
+                    raise RuntimeError("no sample to extrapolate from")
+                W = self._matrix(tk)
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                self._cache[key] = W
+        W.dot(self.ring.flat, out=self.dest)   # the method: no dispatch layer
 
 
 class Coupling:
@@ -251,35 +257,30 @@ class Coupling:
         def names(prefixes):
             return _per_contact(prefixes, nc)
 
-        def inputs(signals):
-            """values, rates, second rates (up to ``order``) of ``signals`` at the dest."""
-            base = [s.input for s in signals]
-            return names(base + [rate_input(b, k) for k in range(1, order + 1)
-                                 for b in base])
-
-        def outputs(signals):
-            """values and rates of ``signals`` at the source."""
-            return names([s.output for s in signals] + [s.rate for s in signals])
-
         to_veh = [s for s in SIGNALS if s.dest == "vehicle"]
         to_gnd = [s for s in SIGNALS if s.dest == "ground"]
-        vin, gin = inputs(to_veh), inputs(to_gnd)
-        for unit, needed in ((vehicle, vin), (ground, gin)):
-            missing = [x for x in needed if not unit.has(x)]
-            if missing and order == 2 and all(m.startswith("der2_") for m in missing):
-                from ..errors import FmuCallError
 
-                raise FmuCallError(unit.name, "variable lookup",
-                                   "no second-rate inputs (der2_*): extrapolation order 2 "
-                                   "needs them; use master.extrapolation <= 1")
-        self.veh_in = vehicle.real_port(vin)
-        self.veh_out = vehicle.real_port(outputs(to_gnd))
+        def inputs(unit, signals):
+            """values, rates, second rates (up to ``order``) of ``signals`` at the dest:
+            through fmi2SetRealInputDerivatives when the FMU can interpolate its inputs,
+            else through its rate inputs (SlaveBase.input_port)."""
+            base = [s.input for s in signals]
+            return unit.input_port(names(base), [names([rate_input(b, k) for b in base])
+                                                 for k in range(1, order + 1)])
+
+        def outputs(unit, signals):
+            """values and rates of ``signals`` at the source (SlaveBase.output_port)."""
+            return unit.output_port(names([s.output for s in signals]),
+                                    names([s.rate for s in signals]))
+
+        self.veh_in = inputs(vehicle, to_veh)
+        self.veh_out = outputs(vehicle, to_gnd)
         self.veh_pos = vehicle.real_port(names([s.output for s in POSITIONS]))
         self.veh_state = vehicle.real_port(list(dofs) + [f"{d}_dot" for d in dofs]) \
             if dofs else None
-        self.gnd_in = ground.real_port(gin)
+        self.gnd_in = inputs(ground, to_gnd)
         self.gnd_pos = ground.real_port(names([s.input for s in POSITIONS]))
-        self.gnd_out = ground.real_port(outputs(to_veh))
+        self.gnd_out = outputs(ground, to_veh)
         self.gnd_state = ground.real_port([f"q{i}" for i in range(1, n + 1)]
                                           + [f"qd{i}" for i in range(1, n + 1)]) if n else None
         imp = names([IMPULSE.input])

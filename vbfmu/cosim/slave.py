@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import collections
 import ctypes
+import functools
 import shutil
 import tempfile
+import weakref
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +41,69 @@ def live_slaves() -> list:
     return list(_LIVE)
 
 
+# -- fmi2 callbacks ----------------------------------------------------------------------
+# fmpy formats an FMU's variadic log message in a small native proxy that forwards it to
+# ONE process-wide Python function (fmpy.logging.addLoggerProxy sets that pointer each
+# time it is called). So every instance gets its own callbacks struct whose
+# componentEnvironment identifies its message sink, and the forwarded-to function is one
+# module-level callback that lives as long as the process: no instance ever leaves the
+# proxy pointing at a freed callback, and each FMU's messages reach its own instance.
+
+_SINKS: dict = {}                # componentEnvironment -> sink(instance, status, category, text)
+_NEXT_ENV = [1]
+_PROCESS_LOGGER: list = []       # [the ctypes callback], created once, never freed
+
+
+def _dispatch(env, instance, status, category, message):
+    sink = _SINKS.get(env)
+    if sink is not None:
+        def text(b):
+            return b.decode("utf-8", "replace") if b else ""
+
+        sink(text(instance), int(status), text(category), text(message))
+
+
+def _append_status_text(log, instance, status, category, text):
+    log.append((status, text))
+
+
+def fmi2_callbacks(sink):
+    """fmi2 callback functions whose logger calls ``sink(instance, status, category,
+    text)`` for every message of an FMU instantiated with them.
+
+    The returned struct must stay alive while such an FMU instance exists; when it is
+    garbage-collected its sink is dropped. ``sink`` must not refer to the object that
+    holds the struct (that would keep both alive).
+    """
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
+
+    if not _PROCESS_LOGGER:
+        _PROCESS_LOGGER.append(fmi2CallbackLoggerTYPE(_dispatch))
+    env = _NEXT_ENV[0]
+    _NEXT_ENV[0] += 1
+    cb = fmi2CallbackFunctions()
+    cb.logger = _PROCESS_LOGGER[0]
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    cb.componentEnvironment = env
+    _SINKS[env] = sink
+    weakref.finalize(cb, _SINKS.pop, env, None)
+    try:
+        from fmpy.logging import addLoggerProxy
+
+        # the struct's logger becomes the native formatter, which calls _dispatch
+        addLoggerProxy(ctypes.byref(cb))
+    except Exception:  # noqa: BLE001 - messages then arrive unformatted
+        pass
+    return cb
+
+
 class SlaveBase:
     """Interface of a co-simulation slave as the master uses it.
 
@@ -54,6 +119,11 @@ class SlaveBase:
 
     name: str = "slave"
     can_get_set_state: bool = False
+    #: the slave takes input rates through fmi2SetRealInputDerivatives (FMI
+    #: canInterpolateInputs)
+    can_interpolate_inputs: bool = False
+    #: the slave gives output rates through fmi2GetRealOutputDerivatives up to this order
+    max_output_derivative_order: int = 0
 
     def __init__(self):
         self.variables: dict[str, str] = {}
@@ -126,6 +196,36 @@ class SlaveBase:
         self.require(names)
         return RealPort(self, list(names))
 
+    def input_port(self, names, rates=()) -> RealPort:
+        """Inputs ``names`` with their rates: ``rates[k - 1]`` names the input variables
+        that carry the ``k``-th rate of each (the contact interface's ``der_<name>``,
+        ``der2_<name>``); the port's buffer is ``[values, rates, second rates]``. This
+        default sets the rates through those variables; an FMU that can interpolate its
+        inputs takes them through fmi2SetRealInputDerivatives instead (:class:`FmuSlave`:
+        then the rate variables need not exist).
+
+        Raises
+        ------
+        FmuCallError
+            A second-rate input is missing (use a lower extrapolation order), or any
+            other variable.
+        """
+        names = list(names)
+        full = names + [x for group in rates for x in group]
+        missing = [x for x in full if x not in self.variables]
+        if missing and len(rates) == 2 and set(missing) <= set(rates[1]):
+            raise FmuCallError(self.name, "variable lookup",
+                               "no second-rate inputs (der2_*) and no "
+                               "fmi2SetRealInputDerivatives: extrapolation order 2 needs "
+                               "them; use master.extrapolation <= 1")
+        return self.real_port(full)
+
+    def output_port(self, names, rates) -> RealPort:
+        """Outputs ``names`` and their rates, the outputs ``rates`` (one per name): the
+        buffer is ``[values, rates]``. Through the rate outputs when the FMU has them (one
+        call), else through fmi2GetRealOutputDerivatives of order 1 (:class:`FmuSlave`)."""
+        return self.real_port(list(names) + list(rates))
+
 
 class RealPort:
     """Get/set a fixed list of real variables of one slave.
@@ -151,6 +251,33 @@ class RealPort:
         self.buffer[:] = values
         self.send()
 
+    def into(self, row: np.ndarray):
+        """A callable without arguments that reads the variables into ``row`` (a
+        contiguous float64 array of their length): the master's rings take the outputs
+        this way, an FMU port writes them there directly."""
+        def read():
+            np.copyto(row, self.get())
+        return read
+
+
+def _row_pointer(row: np.ndarray, offset: int = 0):
+    if row.dtype != np.float64 or not row.flags.c_contiguous:
+        raise ValueError("a port reads into contiguous float64 rows only")
+    return ctypes.cast(row.ctypes.data + 8 * offset, ctypes.POINTER(ctypes.c_double))
+
+
+_c_double = ctypes.c_double
+
+
+def _raw_function(slave: FmuSlave, name: str):
+    """A fresh pointer to the FMU's function ``name`` without argument types: called with
+    ctypes objects built once (component, sizes, arrays), a call converts nothing (half
+    the cost of fmpy's typed pointers, which convert every argument on every call)."""
+    dll = slave._fmu.dll
+    fn = dll._FuncPtr((name, dll))
+    fn.restype = ctypes.c_int
+    return fn
+
 
 class _FmiRealPort(RealPort):
     """:class:`RealPort` calling fmi2GetReal/fmi2SetReal directly on ctypes arrays."""
@@ -159,26 +286,127 @@ class _FmiRealPort(RealPort):
         n = len(names)
         self.slave = slave
         self.names = names
-        self._n = n
+        self._n = ctypes.c_size_t(n)
+        self._c = ctypes.c_void_p(slave._component)
         self._vr = (ctypes.c_uint * n)(*[slave.vr[x] for x in names])
         self._cbuf = (ctypes.c_double * n)()
         self.buffer = np.ctypeslib.as_array(self._cbuf)
-        fns = slave._fmu._functions
-        self._get = fns["fmi2GetReal"]
-        self._set = fns["fmi2SetReal"]
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._set = _raw_function(slave, "fmi2SetReal")
 
     def get(self) -> np.ndarray:
-        s = self.slave
-        res = self._get(s._component, self._vr, self._n, self._cbuf)
+        res = self._get(self._c, self._vr, self._n, self._cbuf)
         if res > 1:
-            raise s._error("fmi2GetReal", res)
+            raise self.slave._error("fmi2GetReal", res)
         return self.buffer
 
     def send(self) -> None:
-        s = self.slave
-        res = self._set(s._component, self._vr, self._n, self._cbuf)
+        res = self._set(self._c, self._vr, self._n, self._cbuf)
         if res > 1:
-            raise s._error("fmi2SetReal", res)
+            raise self.slave._error("fmi2SetReal", res)
+
+    def into(self, row: np.ndarray):
+        fn, c, vr, n, ptr, slave = self._get, self._c, self._vr, self._n, _row_pointer(row), \
+            self.slave
+
+        def read():
+            res = fn(c, vr, n, ptr)
+            if res > 1:
+                raise slave._error("fmi2GetReal", res)
+        read.keep = row   # the pointer's memory
+        return read
+
+
+class _FmiInputDerivativePort(RealPort):
+    """Inputs and their rates: one fmi2SetReal of the values, one
+    fmi2SetRealInputDerivatives of every rate (orders 1..order) - the FMI way for an FMU
+    with canInterpolateInputs, no rate input variables needed."""
+
+    def __init__(self, slave: FmuSlave, names: list[str], order: int):
+        m = len(names)
+        self.slave = slave
+        self.names = names
+        self._c = ctypes.c_void_p(slave._component)
+        self._m, self._nd = ctypes.c_size_t(m), ctypes.c_size_t(m * order)
+        self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
+        self._dvr = (ctypes.c_uint * (m * order))(*([slave.vr[x] for x in names] * order))
+        self._order = (ctypes.c_int * (m * order))(*[k for k in range(1, order + 1)
+                                                     for _ in range(m)])
+        self._cbuf = (ctypes.c_double * (m * (order + 1)))()
+        self._rates = (ctypes.c_double * (m * order)).from_buffer(self._cbuf, 8 * m)
+        self.buffer = np.ctypeslib.as_array(self._cbuf)
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._set = _raw_function(slave, "fmi2SetReal")
+        self._setd = _raw_function(slave, "fmi2SetRealInputDerivatives")
+
+    def get(self) -> np.ndarray:
+        """Reads the values back (an FMU gives no input rates)."""
+        res = self._get(self._c, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise self.slave._error("fmi2GetReal", res)
+        return self.buffer
+
+    def send(self) -> None:
+        res = self._set(self._c, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise self.slave._error("fmi2SetReal", res)
+        res = self._setd(self._c, self._dvr, self._nd, self._order, self._rates)
+        if res > 1:
+            raise self.slave._error("fmi2SetRealInputDerivatives", res)
+
+
+class _FmiOutputDerivativePort(RealPort):
+    """Outputs and their first rates: fmi2GetReal, then fmi2GetRealOutputDerivatives of
+    order 1 (for an FMU that has no rate outputs but maxOutputDerivativeOrder >= 1)."""
+
+    def __init__(self, slave: FmuSlave, names: list[str]):
+        m = len(names)
+        self.slave = slave
+        self.names = names
+        self._c = ctypes.c_void_p(slave._component)
+        self._m = ctypes.c_size_t(m)
+        self._vr = (ctypes.c_uint * m)(*[slave.vr[x] for x in names])
+        self._order = (ctypes.c_int * m)(*([1] * m))
+        self._cbuf = (ctypes.c_double * (2 * m))()
+        self._rates = (ctypes.c_double * m).from_buffer(self._cbuf, 8 * m)
+        self.buffer = np.ctypeslib.as_array(self._cbuf)
+        self._get = _raw_function(slave, "fmi2GetReal")
+        self._getd = _raw_function(slave, "fmi2GetRealOutputDerivatives")
+
+    def get(self) -> np.ndarray:
+        s = self.slave
+        res = self._get(self._c, self._vr, self._m, self._cbuf)
+        if res > 1:
+            raise s._error("fmi2GetReal", res)
+        if not s._step_mode:   # FMI allows the call only after initialization: rates 0
+            self.buffer[len(self.names):] = 0.0
+            return self.buffer
+        res = self._getd(self._c, self._vr, self._m, self._order, self._rates)
+        if res > 1:
+            raise s._error("fmi2GetRealOutputDerivatives", res)
+        return self.buffer
+
+    def send(self) -> None:
+        raise FmuCallError(self.slave.name, "fmi2SetReal", "outputs cannot be set")
+
+    def into(self, row: np.ndarray):
+        m = len(self.names)
+        get, getd, c, vr, n, order = self._get, self._getd, self._c, self._vr, self._m, \
+            self._order
+        vals, rates, s = _row_pointer(row), _row_pointer(row, m), self.slave
+
+        def read():
+            res = get(c, vr, n, vals)
+            if res > 1:
+                raise s._error("fmi2GetReal", res)
+            if not s._step_mode:
+                row[m:] = 0.0
+                return
+            res = getd(c, vr, n, order, rates)
+            if res > 1:
+                raise s._error("fmi2GetRealOutputDerivatives", res)
+        read.keep = row
+        return read
 
 
 class FmuSlave(SlaveBase):
@@ -210,6 +438,7 @@ class FmuSlave(SlaveBase):
         self._fmu = None
         self._component = None
         self._initialized = False
+        self._step_mode = False   # initialization mode left (output derivatives allowed)
         self._log = collections.deque(maxlen=20)
         if not path.is_file():
             raise FmuCallError(self.name, "load", f"file not found: {path}")
@@ -223,6 +452,8 @@ class FmuSlave(SlaveBase):
                                f"{path} is not an FMI 2.0 co-simulation FMU")
         self.model_description = md
         self.can_get_set_state = bool(md.coSimulation.canGetAndSetFMUstate)
+        self.can_interpolate_inputs = bool(md.coSimulation.canInterpolateInputs)
+        self.max_output_derivative_order = int(md.coSimulation.maxOutputDerivativeOrder or 0)
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
         self.variables = {v.name: v.causality for v in md.modelVariables}
         self._types = {v.name: v.type for v in md.modelVariables}
@@ -234,7 +465,8 @@ class FmuSlave(SlaveBase):
                                   instanceName=self.name)
             self._fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
             self._component = self._fmu.component
-            self._dostep_fn = self._fmu._functions["fmi2DoStep"]
+            self._dostep_fn = _raw_function(self, "fmi2DoStep")   # untyped: see there
+            self._c = ctypes.c_void_p(self._component)
         except FmuCallError:
             self._cleanup()
             raise
@@ -245,30 +477,9 @@ class FmuSlave(SlaveBase):
 
     # -- logging and the status gate ---------------------------------------------------
     def _callbacks(self):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (
-            fmi2CallbackAllocateMemoryTYPE,
-            fmi2CallbackFreeMemoryTYPE,
-            fmi2CallbackFunctions,
-            fmi2CallbackLoggerTYPE,
-        )
-
-        def logger(component, instance, status, category, message):
-            text = message.decode("utf-8", "replace") if message else ""
-            self._log.append((int(status), text))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # noqa: BLE001 - messages then arrive unformatted
-            pass
-        self._cb = cb  # keep alive as long as the instance
-        return cb
+        # kept as long as the instance (and its FMU); its messages go to self._log
+        self._cb = fmi2_callbacks(functools.partial(_append_status_text, self._log))
+        return self._cb
 
     def log_messages(self) -> list[tuple[str, str]]:
         """The FMU's recent log messages as ``(status, text)``."""
@@ -330,6 +541,7 @@ class FmuSlave(SlaveBase):
 
     def exit_initialization(self):
         self._call("fmi2ExitInitializationMode", self._fmu.exitInitializationMode)
+        self._step_mode = True
 
     def getReal(self, names) -> np.ndarray:
         return np.array(self._call("fmi2GetReal", self._fmu.getReal,
@@ -340,7 +552,7 @@ class FmuSlave(SlaveBase):
                    [float(v) for v in values])
 
     def doStep(self, t: float, h: float) -> None:
-        res = self._dostep_fn(self._component, t, h, 1)
+        res = self._dostep_fn(self._c, _c_double(t), _c_double(h), 1)
         if res > 1:
             raise self._error("fmi2DoStep", res)
 
@@ -356,6 +568,20 @@ class FmuSlave(SlaveBase):
     def real_port(self, names) -> RealPort:
         self.require(names)
         return _FmiRealPort(self, list(names))
+
+    def input_port(self, names, rates=()) -> RealPort:
+        if rates and self.can_interpolate_inputs:
+            self.require(names)
+            return _FmiInputDerivativePort(self, list(names), len(rates))
+        return super().input_port(names, rates)
+
+    def output_port(self, names, rates) -> RealPort:
+        names, rates = list(names), list(rates)
+        if (all(self.variables.get(r) == "output" for r in rates)
+                or self.max_output_derivative_order < 1):
+            return super().output_port(names, rates)
+        self.require(names)
+        return _FmiOutputDerivativePort(self, names)
 
     def _cleanup(self):
         if self._fmu is not None and self._component is not None:
