@@ -24,6 +24,13 @@ def work(cli_fmu_work, tmp_path):
     return d, d / p.name
 
 
+def _one(d, stem):
+    """The one FMU file of ``stem`` the build made (``<stem>.fmu`` or, native,
+    ``<stem>_native.fmu``: whichever backend the machine's default picked)."""
+    (f,) = sorted((d / "fmus").glob(f"{stem}*.fmu"))
+    return f
+
+
 def _flip_inside_a_member(fmu, member_part="binaries"):
     """Change one byte in the compressed data of a member (not the structure file, so
     the cache key read from it is intact)."""
@@ -38,7 +45,7 @@ def _flip_inside_a_member(fmu, member_part="binaries"):
 
 def test_a_damaged_cached_fmu_is_rebuilt_and_said_so(work):
     d, p = work
-    fmu = d / "fmus" / "vehicle_rigid_2dof.fmu"
+    fmu = _one(d, "vehicle_rigid_2dof")
     _flip_inside_a_member(fmu)
     o = run_inproc(["run", p, "--quiet", "--no-plots"], d)
     assert o.rc == 0 and o.tmp_left == []
@@ -50,12 +57,12 @@ def test_a_damaged_cached_fmu_is_rebuilt_and_said_so(work):
 
 def test_a_damaged_fmu_without_a_recorded_hash_fails_the_zip_check(work):
     d, p = work
-    fmu = d / "fmus" / "vehicle_rigid_2dof.fmu"
-    (d / "fmus" / ".vehicle_rigid_2dof.fmu.sha256").unlink()
+    fmu = _one(d, "vehicle_rigid_2dof")
+    (fmu.parent / f".{fmu.name}.sha256").unlink()
     _flip_inside_a_member(fmu)
     o = run_inproc(["build", p, "--out", d / "fmus"], d)
     assert o.rc == 0 and o.tmp_left == []
-    one_line(o.err, "warning", "vehicle_rigid_2dof.fmu", "damaged")
+    one_line(o.err, "warning", fmu.name, "damaged")
     assert "vehicle: " in o.out and "(built)" in o.out and "(up to date)" in o.out
 
 
@@ -67,9 +74,9 @@ def test_an_fmu_file_that_cannot_be_used_names_the_file_and_the_fix(work, tmp_pa
 
     d, p = work
     sc = build_scenario(load_experiment(p))
-    bridge = d / "fmus" / "bridge_clamped-clamped_cosine_n3_nc2.fmu"
+    bridge = _one(d, "bridge_clamped-clamped_cosine_n3_nc2")
     cut = tmp_path / "cut.fmu"
-    cut.write_bytes((d / "fmus" / "vehicle_rigid_2dof.fmu").read_bytes()[:5000])
+    cut.write_bytes(_one(d, "vehicle_rigid_2dof").read_bytes()[:5000])
     for vehicle, words in ((cut, ("cut.fmu", "not a valid FMU", "vbfmu build --force")),
                            (tmp_path / "gone.fmu", ("gone.fmu", "not found"))):
         with pytest.raises(FmuCallError) as ei:

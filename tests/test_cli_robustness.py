@@ -151,6 +151,15 @@ OPTION_CASES = {
     "modal-no-grid": (["modal", "{p}", "--out", "m"], "frequency_response", ""),
     "derive-model": (["derive", "bicycle"], "model", "invalid choice"),
     "build-bad-yaml": (["build", "{bad}"], "vehicle.m", "> 0"),
+    "run-backend-monolithic": (["run", "{p}", "--solver", "monolithic", "--backend",
+                                "native"], "solver", "cosim only"),
+    "run-ssp-missing": (["run", "nope.ssp"], "nope.ssp", "not found"),
+    "export-ssp-bad-yaml": (["export-ssp", "{bad}"], "vehicle.m", "> 0"),
+    "study-no-section": (["study", "{p}"], "study", "no 'study' section"),
+    "study-bad-yaml": (["study", "{bad}"], "vehicle.m", "> 0"),
+    "describe-type": (["describe", "truck9"], "type", "unknown vehicle type"),
+    "describe-update-missing": (["describe", "--update", "nope.md"], "--update",
+                                "cannot read"),
 }
 
 
@@ -185,17 +194,27 @@ def _commands(p):
         "convergence": ["convergence", p, "--steps", "2e-3", "1e-3", "--no-plots"],
         "modal": ["modal", p, "--quiet", "--no-plots"],
         "sweep": ["sweep", p, "--quiet", "--no-plots"],
-        "build": ["build", p],
+        "build": ["build", p, "--backend", "pythonfmu"],
         "demo": ["demo", "--no-plots"],
+        "study": ["study", p, "--quiet", "--no-plots"],
+        "export-ssp": ["export-ssp", p, "--backend", "pythonfmu"],
     }
 
 
+def _study_experiment(w):
+    study = ("study:\n  axes:\n    vehicle.speed: {points: [20.0, 40.0]}\n"
+             "  responses: [w_mid]\n  solver: monolithic\n")
+    return experiment(w, {"  gravity: false": "  gravity: true"}, t_end=None, append=study,
+                      name="st.yaml")
+
+
 @pytest.mark.parametrize("command", ["run", "run-monolithic", "compare", "convergence",
-                                     "modal", "sweep", "build", "demo"])
+                                     "modal", "sweep", "build", "demo", "study",
+                                     "export-ssp"])
 @pytest.mark.parametrize("where", ["file", "under-a-file", "unwritable"])
 def test_unusable_output_folder_is_refused_before_any_work(w, command, where):
     p = (HALFCAR if command == "modal" else _sweep_experiment(w) if command == "sweep"
-         else experiment(w))
+         else _study_experiment(w) if command == "study" else experiment(w))
     f = w / "f"
     f.write_text("x\n")
     target = {"file": f, "under-a-file": f / "sub",

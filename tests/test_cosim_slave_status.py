@@ -21,7 +21,8 @@ def _port(status: int) -> _FmiRealPort:
 
     slave._log = collections.deque()
     port = _FmiRealPort.__new__(_FmiRealPort)
-    port.slave, port.names, port._n = slave, ["x"], 1
+    port.slave, port.names, port._n = slave, ["x"], ctypes.c_size_t(1)
+    port._c = ctypes.c_void_p(None)
     port._vr = (ctypes.c_uint * 1)(0)
     port._cbuf = (ctypes.c_double * 1)(2.5)
     port.buffer = np.ctypeslib.as_array(port._cbuf)

@@ -47,8 +47,8 @@ def load_experiment(experiment: str | os.PathLike | Mapping | Experiment,
         A missing file, malformed YAML, an unknown key, a wrong type or a non-physical
         value, after the overrides (the message names the file and the key).
     """
+    from .config.loader import drop_none, validate_experiment
     from .config.loader import load_experiment as load_file
-    from .config.loader import validate_experiment
 
     if isinstance(experiment, Mapping):
         data, source = dict(experiment), "<experiment>"
@@ -57,7 +57,7 @@ def load_experiment(experiment: str | os.PathLike | Mapping | Experiment,
         if not overrides:
             return exp
         data, source = exp.model_dump(exclude={"source"}), exp.source or "<experiment>"
-    data = _drop_none(data)
+    data = drop_none(data)
     for key, value in overrides.items():
         section, _, sub = key.partition("__")
         if sub:
@@ -70,14 +70,6 @@ def load_experiment(experiment: str | os.PathLike | Mapping | Experiment,
         else:
             data[section] = value
     return validate_experiment(data, source)
-
-
-def _drop_none(d):
-    if isinstance(d, dict):
-        return {k: _drop_none(v) for k, v in d.items() if v is not None}
-    if isinstance(d, list):
-        return [_drop_none(v) for v in d]
-    return d
 
 
 def simulate(experiment: str | os.PathLike | Mapping | Experiment, solver: Solver | None = None,

@@ -47,12 +47,28 @@ def vehicles_markdown() -> str:
 
 
 def update_file(path) -> bool:
-    """Replace the generated block of ``path``; True if the file changed."""
+    """Replace the generated block of ``path``; True if the file changed.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` is not a readable UTF-8 file holding the block's two marker lines.
+    """
     from pathlib import Path
 
+    from .errors import ConfigError
+
     p = Path(path)
-    text = p.read_text()
-    i, j = text.index(BEGIN), text.index(END) + len(END)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"cannot read it ({exc.strerror or exc})"
+                          if isinstance(exc, OSError) else "not a UTF-8 text file",
+                          str(p), "--update") from None
+    if BEGIN not in text or END not in text.split(BEGIN, 1)[-1]:
+        raise ConfigError(f"no generated block to replace (the lines {BEGIN!r} ... {END!r})",
+                          str(p), "--update")
+    i, j = text.index(BEGIN), text.index(END, text.index(BEGIN)) + len(END)
     new = text[:i] + vehicles_markdown() + text[j:]
     if new != text:
         p.write_text(new)

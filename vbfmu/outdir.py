@@ -76,13 +76,21 @@ def check_target(path, key: str = "--out") -> Path:
     return p
 
 
-def check_file_target(path, key: str = "--out") -> Path:
+def check_file_target(path, key: str = "--out", overwrite: bool = True) -> Path:
     """A file to be written (atomically, by its writer): not a folder, and its folder one
-    we can create and write into. Nothing is created."""
+    we can create and write into; with ``overwrite=False`` not an existing file either.
+    Nothing is created."""
     p = Path(os.path.expanduser(os.fspath(path)))
     if p.is_dir():
         raise ConfigError("is a folder, not a file; give a file name", str(p), key)
-    check_target(p.parent if str(p.parent) else Path("."), key)
+    if not overwrite and (p.exists() or p.is_symlink()):
+        raise ConfigError("exists; give --overwrite to replace it, or another path",
+                          str(p), key)
+    folder = p.parent if str(p.parent) else Path(".")
+    try:
+        check_target(folder, key)
+    except ConfigError as exc:  # name the file the user gave, and what is wrong with its folder
+        raise ConfigError(f"its folder {folder}: {exc.reason}", str(p), key) from None
     return p
 
 

@@ -23,7 +23,7 @@ BYTES_PER_VALUE = 8 * 4
 #: bytes kept per communication point of a co-simulation (grid arrays and lists)
 BYTES_PER_POINT = 120
 #: seconds per co-simulation step, by FMU backend (the slowest measured, rounded down)
-COSIM_STEP_S = {"pythonfmu": 200e-6, "inprocess": 500e-6}
+COSIM_STEP_S = {"native": 10e-6, "pythonfmu": 200e-6, "inprocess": 500e-6}
 #: right-hand-side evaluations per radian of the fastest mode, by monolithic method
 EVALS_PER_RADIAN = {"DOP853": 6.0, "RK45": 6.0, "Radau": 3.0, "LSODA": 3.0}
 

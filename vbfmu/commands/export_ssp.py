@@ -32,6 +32,8 @@ def register(subparsers) -> None:
     p.add_argument("--fmu-dir", default="fmus", metavar="DIR",
                    help="FMU build and cache folder (default: fmus)")
     p.add_argument("--force", action="store_true", help="rebuild the FMUs")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing FILE (default: refuse it)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     from ..ssp import export_ssp, open_ssp
 
     exp = load_experiment(args.experiment)  # bad input before any check of the outputs
-    check_file_target(args.out or f"{exp.name}.ssp", "--out")
+    check_file_target(args.out or f"{exp.name}.ssp", "--out", overwrite=args.overwrite)
     check_writable_dir(args.fmu_dir, "--fmu-dir")
     path = export_ssp(args.experiment, args.out, backend=args.backend,
                       fmu_dir=args.fmu_dir, force=args.force)

@@ -48,6 +48,11 @@ def register(subparsers) -> None:
                    help="monolithic: absolute tolerance (default monolithic.atol)")
     p.add_argument("--method", default=None, choices=("DOP853", "RK45", "Radau", "LSODA"),
                    help="monolithic: integration method (default monolithic.method)")
+    p.add_argument("--fmu-dir", metavar="DIR", default="fmus",
+                   help="cosim: folder where the FMUs are built and cached (default: fmus)")
+    p.add_argument("--backend", default=None,
+                   choices=("auto", "native", "pythonfmu", "inprocess"),
+                   help="cosim: FMU backend (default: the experiment's fmu.backend)")
     p.add_argument("--no-plots", action="store_true", help="skip figures and GIF")
     add_overwrite(p)
     add_progress(p)
@@ -101,6 +106,11 @@ def _run_experiment(args, write_run):
         from ..monolithic import solve_monolithic
         from ..sizing import check_monolithic
 
+        if args.backend is not None:
+            from ..errors import ConfigError
+
+            raise ConfigError("--backend applies to --solver cosim only", exp.source,
+                              "solver")
         settings = monolithic_settings(exp, args.rtol, args.atol, args.method)
         check_monolithic(scenario, settings.method)
         out = result_dir(args.out or Path("results") / scenario.name, args, "run").prepare()
@@ -114,13 +124,19 @@ def _run_experiment(args, write_run):
         except ImportError as exc:
             raise VbfmuError(f"co-simulation solver not available ({exc}); "
                              "use --solver monolithic") from None
+        from ..fmu import resolve_backend
+        from ..outdir import check_writable_dir
         from ..sizing import check_cosim
 
-        backend = exp.fmu.backend
+        backend = args.backend or exp.fmu.backend
+        if backend != "inprocess":
+            backend = resolve_backend(backend)
+            check_writable_dir(args.fmu_dir, "--fmu-dir")
         check_cosim(scenario, exp.master.step, backend)
         out = result_dir(args.out or Path("results") / scenario.name, args, "run").prepare()
         with out:
-            result = run_cosim(scenario, exp.master, backend=backend, progress=progress)
+            result = run_cosim(scenario, exp.master, backend=backend, progress=progress,
+                               fmu_dir=args.fmu_dir)
             paths = _write(out, result, scenario, args, write_run)
     return result, scenario, paths
 
@@ -134,7 +150,7 @@ def _run_ssp(args, write_run):
     path = Path(args.experiment)
     if path.is_dir() or not path.is_file():
         raise ConfigError("is a folder, not an SSP archive" if path.is_dir()
-                          else "SSP archive not found", str(path))
+                          else "SSP archive file not found", str(path))
     name = path.stem
     why = folder_name_problem(name)
     if why is not None and args.out is None:

@@ -79,6 +79,16 @@ def describe_error(exc: ValidationError) -> tuple[str, str]:
     return _loc(err["loc"]), _message(err)
 
 
+def drop_none(d):
+    """``d`` (nested dicts and lists, e.g. a ``model_dump``) without the ``None`` values:
+    unset keys, so that validating it again gives their defaults."""
+    if isinstance(d, dict):
+        return {k: drop_none(v) for k, v in d.items() if v is not None}
+    if isinstance(d, list):
+        return [drop_none(v) for v in d]
+    return d
+
+
 def validate_experiment(data, source: str = "<experiment>") -> Experiment:
     """Validate a mapping as an :class:`Experiment`; raise :class:`ConfigError` on the first
     problem, naming ``source`` and the dotted key."""

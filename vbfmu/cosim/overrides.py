@@ -17,7 +17,7 @@ def with_overrides(exp, updates: dict):
     ConfigError
         The variant is not a valid experiment (names the file and the key).
     """
-    from ..config.loader import validate_experiment
+    from ..config.loader import drop_none, validate_experiment
 
     data = exp.model_dump(exclude_none=False)
     data.pop("source", None)
@@ -32,12 +32,4 @@ def with_overrides(exp, updates: dict):
             node.pop(last, None)
         else:
             node[last] = value
-    return validate_experiment(_drop_none(data), exp.source or "<experiment>")
-
-
-def _drop_none(d):
-    if isinstance(d, dict):
-        return {k: _drop_none(v) for k, v in d.items() if v is not None}
-    if isinstance(d, list):
-        return [_drop_none(v) for v in d]
-    return d
+    return validate_experiment(drop_none(data), exp.source or "<experiment>")

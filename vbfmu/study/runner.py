@@ -7,7 +7,7 @@ the sweep's response code. Calls made here (rewire them when those APIs change):
 
 * ``vbfmu.config.loader.validate_experiment(data, source)``
 * ``vbfmu.cosim.overrides.with_overrides(exp, {dotted path: value})`` and its
-  ``_drop_none(data)``; ``Experiment.model_dump(by_alias=True)``
+  ``drop_none(data)``; ``Experiment.model_dump(by_alias=True)``
 * ``vbfmu.config.experiment.SweepConfig`` / ``Grid`` (the run window and solver settings
   of :mod:`vbfmu.analysis.sweep` are read from ``exp.sweep``)
 * ``vbfmu.analysis.sweep``: ``_check(exp)``, ``prepare_speed(exp, v)``,
@@ -60,9 +60,9 @@ def validate(data: dict, source: str):
 def experiment_data(exp) -> dict:
     """``exp`` as plain data that :func:`validate` turns back into the same experiment
     (keys by their YAML names, unset values left out)."""
-    from ..cosim.overrides import _drop_none
+    from ..config.loader import drop_none
 
-    return _drop_none(exp.model_dump(by_alias=True, exclude_none=False))
+    return drop_none(exp.model_dump(by_alias=True, exclude_none=False))
 
 
 def variant(exp, assignments: dict):
