@@ -182,12 +182,15 @@ class GenericMaster:
         return ([(self.units[s].fmu, vrs) for s, vrs in gets.items()],
                 [(self.units[e].fmu, vrs, idx) for e, (vrs, idx) in sets.items()], ders)
 
-    def propagate(self) -> None:
+    def propagate(self, rates: bool = True) -> None:
+        """Pass every connection's value, stage by stage; with ``rates`` also the output
+        derivatives (FMI 2.0 allows fmi2GetRealOutputDerivatives only once a slave has
+        left initialization mode)."""
         for gets, sets, ders in self.stages:
             values = [x for fmu, vrs in gets for x in fmu.getReal(vrs)]
             for fmu, vrs, idx in sets:
                 fmu.setReal(vrs, [values[k] for k in idx])
-            for src, out, dst, inp, orders in ders:
+            for src, out, dst, inp, orders in ders if rates else ():
                 for k in range(1, orders + 1):
                     der = src.getRealOutputDerivatives([out], [k])
                     dst.setRealInputDerivatives([inp], [k], der)
@@ -213,7 +216,7 @@ class GenericMaster:
             u.fmu.enterInitializationMode()
             u.state = "initialized"
         for _ in range(2):
-            self.propagate()
+            self.propagate(rates=False)
         for u in self.units.values():
             u.fmu.exitInitializationMode()
         self.propagate()

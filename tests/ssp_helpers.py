@@ -21,7 +21,7 @@ def experiment(name: str):
 
 
 class Exports:
-    """SSP files exported once per session: ``get(name, full=False)``."""
+    """SSP files exported once per session: ``get(name, full=False, backend=...)``."""
 
     def __init__(self, folder, fmu_dir):
         self.folder, self.fmu_dir = folder, fmu_dir
@@ -30,12 +30,12 @@ class Exports:
     def overrides(self, name: str, full: bool = False) -> dict:
         return {} if full else dict(SHORT[name])
 
-    def get(self, name: str, full: bool = False):
-        key = (name, full)
+    def get(self, name: str, full: bool = False, backend: str = "pythonfmu"):
+        key = (name, full, backend)
         if key not in self._done:
             from vbfmu.ssp import export_ssp
 
-            out = self.folder / f"{name}{'_full' if full else ''}.ssp"
-            self._done[key] = export_ssp(experiment(name), out, backend="pythonfmu",
+            out = self.folder / f"{name}{'_full' if full else ''}_{backend}.ssp"
+            self._done[key] = export_ssp(experiment(name), out, backend=backend,
                                          fmu_dir=self.fmu_dir, **self.overrides(name, full))
         return self._done[key]

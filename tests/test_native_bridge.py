@@ -17,7 +17,6 @@ import math
 import mpmath as mp
 import numpy as np
 import pytest
-from fmpy.fmi1 import FMICallException
 from fmu_helpers import Slave
 from native_helpers import (
     Pair,
@@ -237,7 +236,7 @@ def test_output_derivatives_are_rate_outputs_and_finite_differences(folder, conv
                 s.fmu.doStep(0.01 + (k - 1) * h, h)
             out = s.get(["w_1", "wd_1", "der_w_1", "der_wd_1", "q1", "qd1", "w_mid"])
             d1 = _d(s, ["w_1", "wd_1", "der_w_1", "der_wd_1", "q1", "qd1", "w_mid", "w_2"], 1)
-            d2 = _d(s, ["w_1", "wd_1", "der_w_1", "q1", "qd1", "w_mid"], 2)
+            d2 = _d(s, ["w_1", "wd_1", "der_w_1", "der_wd_1", "q1", "qd1", "w_mid"], 2)
             assert d1[0] == out[2] and d1[1] == out[3] and d1[4] == out[5]   # bit for bit
             rows.append((out, d1, d2))
         o, a, b = (np.array(x) for x in zip(*rows, strict=True))
@@ -247,12 +246,10 @@ def test_output_derivatives_are_rate_outputs_and_finite_differences(folder, conv
 
         # order 1 of every output against the difference of the output
         assert np.allclose(fd(o), a[2, :7], rtol=1e-7, atol=0), fd(o) / a[2, :7] - 1
-        # order 2: difference of the order-1 values
-        pick = [0, 1, 2, 4, 5, 6]
+        # order 2: difference of the order-1 values (der_wd_1's needs the fourth time
+        # derivative of q, from the modal equations and the second rates of the forces)
+        pick = [0, 1, 2, 3, 4, 5, 6]
         assert np.allclose(fd(a[:, pick]), b[2], rtol=1e-6, atol=0), fd(a[:, pick]) / b[2] - 1
-        with pytest.raises(FMICallException):      # needs the fourth derivative of q
-            s.fmu.getRealOutputDerivatives([s.vr["der_wd_1"]], [2])
-        assert any("der_wd_1: not available" in m[2] for m in s.messages)
     finally:
         s.close()
 
@@ -361,9 +358,15 @@ def test_set_real_input_derivatives_of_positions_and_forces(folder):
             a.fmu.doStep(k * 1e-3, 1e-3)
             b.fmu.doStep(k * 1e-3, 1e-3)
             assert np.array_equal(a.get(names), b.get(names))
-        with pytest.raises(FMICallException):
-            b.fmu.setRealInputDerivatives([b.vr["x_1"]], [2], [1.0])
-        assert any("x_1 has no derivative of order 2" in m[2] for m in b.messages)
+        # der_F_1's rate is der2_F_1; x_1's second rate and v_1's rate (constant speed)
+        # have no place in the step and are accepted unused
+        a.set({"der2_F_2": 7.0})
+        b.fmu.setRealInputDerivatives([b.vr[x] for x in ("der_F_2", "x_1", "v_1", "F_1")],
+                                      [1, 2, 1, 4], [7.0, 1.0, 1.0, 1.0])
+        for k in range(100, 103):
+            a.fmu.doStep(k * 1e-3, 1e-3)
+            b.fmu.doStep(k * 1e-3, 1e-3)
+            assert np.array_equal(a.get(names), b.get(names))
     finally:
         a.close()
         b.close()

@@ -241,12 +241,22 @@ def test_set_real_input_derivatives_is_setting_the_rate_inputs(seed_car):
             b.fmu.doStep(t, 1e-3)
             names = ["F_1", "F_2", "der_F_1", "y1", "y2_dot", "der2_w_1", "der_w_1"]
             assert np.array_equal(a.get(names), b.get(names))
-        # an input without rates, or an order above 2: fmi2Error naming the input
+        # a rate input's own rate is the next rate of its input (der_w_1 -> der2_w_1);
+        # rates the step's quadratic input polynomial has no place for (an impulse's, an
+        # order above 2, der2_w's) are accepted and change nothing: a generic host passes
+        # every order it has for every input (canInterpolateInputs)
+        t = 0.2
+        a.set({"der2_w_1": 0.3})
+        b.fmu.setRealInputDerivatives([vb["der_w_1"], vb["impulse_1"], vb["w_1"],
+                                       vb["der2_w_1"]], [1, 1, 3, 1], [0.3, 1.0, 1.0, 9.0])
+        for k in range(3):
+            a.fmu.doStep(t + k * 1e-3, 1e-3)
+            b.fmu.doStep(t + k * 1e-3, 1e-3)
+            assert np.array_equal(a.get(names), b.get(names))
+        # order 0 is not a derivative: fmi2Error naming the input
         with pytest.raises(FMICallException):
-            b.fmu.setRealInputDerivatives([vb["impulse_1"]], [1], [1.0])
-        with pytest.raises(FMICallException):
-            b.fmu.setRealInputDerivatives([vb["w_1"]], [3], [1.0])
-        assert any("impulse_1 has no derivative of order 1" in m[2] for m in b.messages)
+            b.fmu.setRealInputDerivatives([vb["w_1"]], [0], [1.0])
+        assert any("order 0 of w_1" in m[2] for m in b.messages)
     finally:
         a.close()
         b.close()

@@ -61,7 +61,8 @@ def _errors(name, times, samples) -> dict:
 
 @pytest.mark.parametrize("name", ["seed_bridge", "seed_bridge_impulse"])
 def test_generic_jacobi_master_meets_the_seed_bounds(ssp_exports, name):
-    """Measured (pythonfmu FMUs, h = 1 ms; the impulse case at the SSD's fixed step
+    """pythonfmu FMUs (no input derivatives: the rates are the der_* connections, a
+    first-order coupling). Measured (h = 1 ms; the impulse case at the SSD's fixed step
     1.0000101 ms, which lands on t_imp = 10.986 s): seed 5.4e-7 / 4.1e-7 / 7.6e-4,
     impulse 2.8e-5 / 2.3e-5 / 6.5e-5 (y1 / y2 / w_mid)."""
     path = ssp_exports.get(name, full=True)
@@ -73,6 +74,30 @@ def test_generic_jacobi_master_meets_the_seed_bounds(ssp_exports, name):
         times, samples = m.run()
     errs = _errors(name, times, samples)
     for k, bound in BOUNDS.items():
+        assert errs[k] <= bound, errs
+
+
+#: native FMUs, second-order coupling through FMI's standard functions: measured seed
+#: 2.5e-9 / 1.9e-9 / 1.0e-6, impulse 6.3e-8 / 5.7e-8 / 8.9e-8 (y1 / y2 / w_mid); a
+#: regression to the first-order coupling (7.6e-4) or a lost rate fails these bounds
+SECOND_ORDER = {"vehicle.y1": 1e-7, "vehicle.y2": 1e-7, "bridge.w_mid": 1e-5}
+
+
+@pytest.mark.parametrize("name", ["seed_bridge", "seed_bridge_impulse"])
+def test_generic_master_with_input_derivatives_on_the_default_native_export(ssp_exports,
+                                                                            name):
+    """The native FMUs (export-ssp's default) declare canInterpolateInputs and
+    maxOutputDerivativeOrder 2: the generic master passes orders 1 and 2 of every
+    connection with fmi2GetRealOutputDerivatives / fmi2SetRealInputDerivatives (the rate
+    inputs der_* too, whose own rates the FMUs accept), as a tool such as OMSimulator
+    does, and the coupling becomes second order."""
+    path = ssp_exports.get(name, full=True, backend="native")
+    with GenericMaster(path, _step_for_generic_masters(path), RECORD) as m:
+        ders = [d for *_, stage in m.stages for d in stage]
+        assert ders and all(orders == 2 for *_, orders in ders)
+        times, samples = m.run()
+    errs = _errors(name, times, samples)
+    for k, bound in SECOND_ORDER.items():
         assert errs[k] <= bound, errs
 
 

@@ -54,7 +54,7 @@ typedef struct {
     double aug[25];
     long double E[25], work[8 * 25];
     int ipiv[5];
-    double *row, *r, *Q, *e, *enew, *ph, *q, *acc, *e2, *e3;
+    double *row, *r, *Q, *e, *enew, *ph, *q, *acc, *e2, *e3, *e4;
 } bridge_t;
 
 #define BD(S) ((const vb_bridge_data_t *)(S)->model->unit)
@@ -97,11 +97,12 @@ static int b_create(vb_instance_t *S)
     ALLOC(Q, 3 * (size_t)n);
     ALLOC(e, 2 * (size_t)n);
     ALLOC(enew, 2 * (size_t)n);
-    ALLOC(ph, 4 * (size_t)nc * n);
-    ALLOC(q, 4 * (size_t)n);
+    ALLOC(ph, 5 * (size_t)nc * n);
+    ALLOC(q, 5 * (size_t)n);
     ALLOC(acc, (size_t)n);
     ALLOC(e2, (size_t)n);
     ALLOC(e3, (size_t)n);
+    ALLOC(e4, (size_t)n);
 #undef ALLOC
     B->cap = 64;
     B->cache = (bprop_t *)vb_calloc(S, (size_t)B->cap, sizeof(bprop_t));
@@ -137,6 +138,7 @@ static void b_destroy(vb_instance_t *S)
     vb_free(S, B->acc);
     vb_free(S, B->e2);
     vb_free(S, B->e3);
+    vb_free(S, B->e4);
     if (B->cache) {
         for (i = 0; i < B->cap; i++) vb_free(S, B->cache[i].T);
         vb_free(S, B->cache);
@@ -196,7 +198,7 @@ static void basis_row(const bridge_t *B, double x, double *row)
 /* phi and its derivatives 1..nd (nd <= 3) at x, as Basis._eval (d3: for the output
  * derivatives only) */
 static void basis_eval(const bridge_t *B, double x, int nd, double *p0, double *p1,
-                       double *p2, double *p3)
+                       double *p2, double *p3, double *p4)
 {
     const int n = B->n;
     int m;
@@ -208,12 +210,14 @@ static void basis_eval(const bridge_t *B, double x, int nd, double *p0, double *
             if (nd >= 1) p1[m] = b * s;
             if (nd >= 2) p2[m] = b * b * c;
             if (nd >= 3) p3[m] = -(b * b * b) * s;
+            if (nd >= 4) p4[m] = -(b * b * b * b) * c;
         } else if (B->basis == VB_BASIS_SS_SINE) {
             const double bx = x * b, s = sin(bx), c = cos(bx);
             p0[m] = s;
             if (nd >= 1) p1[m] = b * c;
             if (nd >= 2) p2[m] = -b * b * s;
             if (nd >= 3) p3[m] = -(b * b * b) * c;
+            if (nd >= 4) p4[m] = b * b * b * b * s;
         } else {
             const double bx = x * b;
             const double e1 = exp((x - B->L) * b), e2 = exp(-bx);
@@ -223,6 +227,7 @@ static void basis_eval(const bridge_t *B, double x, int nd, double *p0, double *
             if (nd >= 1) p1[m] = b * (Ae1 - Be2 + s + sg * c);
             if (nd >= 2) p2[m] = b * b * (Ae1 + Be2 + c - sg * s);
             if (nd >= 3) p3[m] = b * b * b * (Ae1 - Be2 - s - sg * c);
+            if (nd >= 4) p4[m] = b * b * b * b * p0[m];   /* phi^(4) = beta^4 phi */
         }
     }
 }
@@ -297,7 +302,7 @@ static int b_setup(vb_instance_t *S)
         if (B->lam[i] > lam_max) lam_max = B->lam[i];
     /* fastest spatial wave number of the basis (beam: omega^2 = EI kappa^4 / rho) */
     B->kappa = pow(lam_max * B->rho / B->EI, 0.25);
-    basis_eval(B, 0.5 * B->L, 0, B->phi_mid, NULL, NULL, NULL);
+    basis_eval(B, 0.5 * B->L, 0, B->phi_mid, NULL, NULL, NULL, NULL);
     B->ncache = B->next = B->last = 0;
     return 0;
 }
@@ -505,9 +510,9 @@ static void contact_rows(bridge_t *B, const double *x, int nd)
     const int n = B->n, nc = B->nc;
     int j, l;
     for (j = 0; j < nc; j++) {
-        double *p[4];
-        for (l = 0; l < 4; l++) p[l] = B->ph + ((size_t)l * nc + j) * n;
-        basis_eval(B, clip(x[j], B->L), nd, p[0], p[1], p[2], p[3]);
+        double *p[5];
+        for (l = 0; l < 5; l++) p[l] = B->ph + ((size_t)l * nc + j) * n;
+        basis_eval(B, clip(x[j], B->L), nd, p[0], p[1], p[2], p[3], p[4]);
         if (!(0.0 <= x[j] && x[j] <= B->L))
             for (l = 0; l <= nd; l++) memset(p[l], 0, sizeof(double) * (size_t)n);
     }
@@ -617,7 +622,8 @@ static void b_outputs(vb_instance_t *S)
 /* d^m/dt^m of phi(x_j(t)) . q^(o)(t) summed by Leibniz: sum_l C(m,l) v^l phi^(l) q^(m+o-l) */
 static double along(const bridge_t *B, int j, double v, int m, int o, const double *qs)
 {
-    static const double binom[4][4] = {{1, 0, 0, 0}, {1, 1, 0, 0}, {1, 2, 1, 0}, {1, 3, 3, 1}};
+    static const double binom[5][5] = {{1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0},
+                                       {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
     const int n = B->n, nc = B->nc;
     double s = 0.0, vl = 1.0;
     int l;
@@ -633,8 +639,10 @@ static int b_output_derivative(vb_instance_t *S, int slot, int order, double *va
     bridge_t *B = (bridge_t *)S->work;
     const int n = B->n, nc = B->nc;
     const double *in = S->snap, *x = in, *v = in + nc, *F = in + 2 * nc, *dF = in + 3 * nc;
+    const double *d2F = in + 4 * nc;
     const double *eta = S->st;
-    double *q = B->q, *r = B->r, *r1 = B->r + n, *e2 = B->e2, *e3 = B->e3;
+    double *q = B->q, *r = B->r, *r1 = B->r + n, *r2 = B->r + 2 * n;
+    double *e2 = B->e2, *e3 = B->e3, *e4 = B->e4;
     int j, m, i, need, kind = -1;
     /* derivatives the FMU has as outputs */
     if (order == 1 && slot < 2 * nc) {           /* w_j -> der_w_j, wd_j -> der_wd_j */
@@ -653,30 +661,38 @@ static int b_output_derivative(vb_instance_t *S, int slot, int order, double *va
     else if (slot == 4 * nc) need = order;                    /* w_mid */
     else if (slot < 4 * nc + 1 + n) need = order;             /* q_i */
     else need = order + 1;                                    /* qd_i */
-    if (need > 3) {
-        vb_fail(S, "not available: it needs the fourth time derivative of the bridge "
+    if (need > 4) {   /* orders <= 2 need at most q^(4) (der_wd_j, order 2) */
+        vb_fail(S, "not available: it needs the fifth time derivative of the bridge "
                    "coordinates, which the FMU does not compute");
         return 1;
     }
     /* q, q', q'' (as the outputs), q''' = V eta''' with
      * eta'' = -lam eta - cm eta' + Qm,  eta''' = -lam eta' - cm eta'' + Qm',
      * Qm = -V^T r, r = sum_j phi_j F_j,  r' = sum_j (v_j phi'_j F_j + phi_j der_F_j) */
-    contact_rows(B, x, 3);
+    contact_rows(B, x, need > 3 ? 4 : 3);
     for (m = 0; m < n; m++) {
-        double s = 0.0, s1 = 0.0;
+        double s = 0.0, s1 = 0.0, s2 = 0.0;
         for (j = 0; j < nc; j++) {
             const double p0 = B->ph[(size_t)j * n + m], p1 = B->ph[(size_t)(nc + j) * n + m];
+            const double p2 = B->ph[(size_t)(2 * nc + j) * n + m];
             s += F[j] * p0;
             s1 += v[j] * p1 * F[j] + p0 * dF[j];
+            s2 += v[j] * v[j] * p2 * F[j] + 2.0 * v[j] * p1 * dF[j] + p0 * d2F[j];
         }
         r[m] = s;
         r1[m] = s1;
+        r2[m] = s2;
     }
     coordinates(B, eta, r);      /* q, q', q'' and B->Q = Qm */
     for (i = 0; i < n; i++) e2[i] = B->acc[i];
     project(B, r1, B->Q);        /* Qm' */
     for (i = 0; i < n; i++) e3[i] = -B->lam[i] * eta[2 * i + 1] - B->cm[i] * e2[i] + B->Q[i];
     to_basis(B, e3, 1, q + 3 * n);
+    if (need > 3) {   /* eta^(4) = -lam eta'' - cm eta^(3) + Qm'', r'' as r' above */
+        project(B, r2, B->Q);
+        for (i = 0; i < n; i++) e4[i] = -B->lam[i] * e2[i] - B->cm[i] * e3[i] + B->Q[i];
+        to_basis(B, e4, 1, q + 4 * n);
+    }
     j = slot % nc;
     if (slot < nc) {                                          /* w_j, order 2 */
         *value = along(B, slot, v[slot], 2, 0, q);
@@ -684,8 +700,9 @@ static int b_output_derivative(vb_instance_t *S, int slot, int order, double *va
         *value = B->conv ? along(B, j, v[j], 3, 0, q) : along(B, j, v[j], 2, 1, q);
     } else if (slot < 3 * nc) {                               /* der_w_j */
         *value = along(B, j, v[j], order + 1, 0, q);
-    } else if (slot < 4 * nc) {                               /* der_wd_j, order 1 */
-        *value = B->conv ? along(B, j, v[j], 3, 0, q) : along(B, j, v[j], 2, 1, q);
+    } else if (slot < 4 * nc) {                               /* der_wd_j */
+        *value = B->conv ? along(B, j, v[j], order + 2, 0, q)
+                         : along(B, j, v[j], order + 1, 1, q);
     } else if (slot == 4 * nc) {                              /* w_mid */
         *value = dot(n, B->phi_mid, q + (size_t)order * n);
     } else if (slot < 4 * nc + 1 + n) {                       /* q_i, order 2 */

@@ -789,14 +789,18 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
         v = &m->vars[vr[i]];
         if (v->causality != VB_INPUT || v->type != VB_REAL)
             return error(S, "fmi2SetRealInputDerivatives: %s is not a Real input", v->name);
-        if (order[i] < 1 || order[i] > 2 || v->der_slot[order[i] - 1] < 0)
-            return error(S, "fmi2SetRealInputDerivatives: input %s has no derivative of order "
-                            "%d (its polynomial inside a step is value + rate tau + rate2 "
-                            "tau^2 / 2; inputs with rates: see the modelDescription)",
-                         v->name, (int)order[i]);
+        if (order[i] < 1)
+            return error(S, "fmi2SetRealInputDerivatives: order %d of %s (orders start at 1)",
+                         (int)order[i], v->name);
     }
+    /* canInterpolateInputs holds for every Real input: a derivative the step's input
+     * polynomial (value + rate tau + rate2 tau^2 / 2) has a slot for is stored (for a rate
+     * input der_X, order 1 is the second rate of X); the others - orders above 2, the
+     * rates of positions, speeds, impulses, the third rate of X - do not enter the step
+     * and are accepted unused, so a host may pass every order it has for every input */
     for (i = 0; i < nvr; i++) {
         const vb_variable_t *v = &m->vars[vr[i]];
+        if (order[i] > 2 || v->der_slot[order[i] - 1] < 0) continue;
         S->in[v->der_slot[order[i] - 1]] = value[i];
         mark_set(S, v);
     }
