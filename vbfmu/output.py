@@ -6,6 +6,7 @@ run of the same experiment produce the same files with the same columns.
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -69,7 +70,8 @@ def run_summary(result, scenario) -> dict:
     return s
 
 
-def write_run(result, scenario, out_dir, plots: bool = True) -> list[Path]:
+def write_run(result, scenario, out_dir, plots: bool = True,
+              timing: dict | None = None) -> list[Path]:
     """Write ``results.csv``, ``summary.json`` and (for a successful run) the plots.
 
     Parameters
@@ -80,6 +82,11 @@ def write_run(result, scenario, out_dir, plots: bool = True) -> list[Path]:
         Created if missing.
     plots : bool
         Also write the figures and the GIF (:func:`vbfmu.plots.plot_run`).
+    timing : dict, optional
+        Filled with what the writing cost [s]: ``files`` (CSV, JSON), ``comfort`` (the
+        ride-comfort analysis and its figure), ``figures`` (the run's figures and GIF);
+        the same figures are in ``summary.json`` under ``timing_s`` with the solver's
+        wall time.
 
     Returns
     -------
@@ -89,18 +96,30 @@ def write_run(result, scenario, out_dir, plots: bool = True) -> list[Path]:
         looks complete that is not.
     """
     d = Path(out_dir)
+    t0 = time.perf_counter()
     csv_path, _ = result.write(d)
     summary = run_summary(result, scenario)
+    spent = {"files": time.perf_counter() - t0, "comfort": 0.0, "figures": 0.0}
     extra = []
     if result.success and scenario.vehicle.nv:  # ride comfort of the body (ISO 2631-1 Wk)
         from .analysis.comfort import write_comfort_outputs
 
+        t0 = time.perf_counter()
         summary["comfort"] = write_comfort_outputs(result, scenario, d, plot=plots)
+        spent["comfort"] = time.perf_counter() - t0
         extra = [d / f for f in summary["comfort"].get("files", [])]
-    json_path = write_json(d / "summary.json", summary)
-    paths = [csv_path, json_path, *extra]
+    figures = []
     if plots and result.success:
         from .plots import plot_run
 
-        paths += plot_run(result, scenario, d)
-    return paths
+        t0 = time.perf_counter()
+        figures = plot_run(result, scenario, d)
+        spent["figures"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    summary["timing_s"] = {"solver": summary["wall_time_s"],
+                           **{k: round(v, 4) for k, v in spent.items()}}
+    json_path = write_json(d / "summary.json", summary)
+    spent["files"] += time.perf_counter() - t0
+    if timing is not None:
+        timing.update(spent)
+    return [csv_path, json_path, *extra, *figures]

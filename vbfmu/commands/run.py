@@ -86,6 +86,10 @@ def run(args: argparse.Namespace) -> int:
         wall_s = f" in {wall:.3g} s" if isinstance(wall, float) else ""
         print(f"{scenario.name}: {result.solver} {result.status}{wall_s} ({counters})")
         print("wrote " + ", ".join(str(p) for p in paths))
+        spent = result.info.get("writing_s", {})
+        if spent.get("figures", 0.0) + spent.get("comfort", 0.0) > 0.5:
+            print(f"(writing took figures {spent['figures']:.1f} s, ride comfort "
+                  f"{spent['comfort']:.1f} s; --no-plots skips the figures)")
     return exit_status(result)
 
 
@@ -183,7 +187,9 @@ def _write(out, result, scenario, args, write_run):
     from .. import _markers
 
     _markers.reached("writing")
-    tmp_paths = write_run(result, scenario, out.tmp, plots=not args.no_plots)
+    timing: dict = {}
+    tmp_paths = write_run(result, scenario, out.tmp, plots=not args.no_plots, timing=timing)
     final = [out.final(p) for p in tmp_paths]
     out.commit(result.status)
+    result.info["writing_s"] = timing
     return final
