@@ -17,7 +17,6 @@ signal never lands inside an FMU call and the run ends with what it has.
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 
@@ -175,27 +174,15 @@ class StabilityMonitor(Observer):
 
 class ProgressBar(Observer):
     """Simulated time on a tqdm bar on stderr (``enabled`` None: only on a terminal),
-    shown once the run has taken 2 s (:data:`vbfmu.progress.DELAY_S`)."""
+    shown once the run has taken 2 s: :class:`vbfmu.progress.TimeBar`, the monolithic
+    solver's bar, updated every ``window`` steps."""
 
     def __init__(self, enabled, t_start: float, t_end: float, window: int = 32):
-        if enabled is None:
-            enabled = sys.stderr.isatty()
-        self.enabled = bool(enabled)
-        self.t_start, self.t_end, self.window = t_start, t_end, window
-        self.bar = None
+        from ..progress import TimeBar
 
-    def start(self, master) -> None:
-        if not self.enabled:
-            return
-        from tqdm import tqdm
-
-        self.shown = self.t_start
-        from ..progress import DELAY_S
-
-        self.bar = tqdm(total=round(self.t_end - self.t_start, 6), unit="s", desc="cosim",
-                        file=sys.stderr, mininterval=0.25, leave=False, delay=DELAY_S,
-                        bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s "
-                                   "[{elapsed}<{remaining}]")
+        self.timebar = TimeBar(enabled, t_start, t_end, "cosim")
+        self.enabled = self.timebar.enabled
+        self.window = window
 
     def points(self, master) -> set[int]:
         if not self.enabled:
@@ -203,14 +190,10 @@ class ProgressBar(Observer):
         return set(range(self.window, len(master.tc), self.window))
 
     def at(self, master, i: int) -> None:
-        t = master.tc[i]
-        self.bar.update(round(t - self.shown, 9))
-        self.shown = t
+        self.timebar.update(master.tc[i])
 
     def close(self) -> None:
-        if self.bar is not None:
-            self.bar.close()
-            self.bar = None
+        self.timebar.close()
 
 
 class StopSignals:
