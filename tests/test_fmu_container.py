@@ -22,38 +22,45 @@ def _fmt(v):
     return str(v).lower() if isinstance(v, bool) else repr(float(v))
 
 
-@pytest.fixture(scope="module")
-def containers(seed_fmus, tmp_path_factory):
-    """Container FMUs of car + bridge (links by matching names, values and rates):
-    parallel (Jacobi) and sequential (car first, Gauss-Seidel) scheduling."""
+def make_container(sc, fmus, folder, name: str, step: float, sequential: bool):
+    """``folder/name``: a container FMU of the car and bridge FMUs ``fmus`` (copied into
+    ``folder``) linked by matching names (values and rates), with the scenario's start
+    values and OUTS as its outputs; ``sequential``: car first (Gauss-Seidel), else
+    parallel (Jacobi)."""
     from fmu_manipulation_toolbox.assembly import Assembly, AssemblyNode
 
     from vbfmu.fmu import bridge_start_values, vehicle_start_values
 
+    veh, br = fmus["vehicle"].name, fmus["bridge"].name
+    shutil.copy(fmus["vehicle"], folder / veh)
+    shutil.copy(fmus["bridge"], folder / br)
+    node = AssemblyNode(name, step_size=step, auto_link=True, auto_input=False,
+                        auto_output=False, sequential=sequential)
+    node.add_fmu(veh)
+    node.add_fmu(br)
+    for k, v in vehicle_start_values(sc).items():
+        node.add_start_value(veh, k, _fmt(v))
+    for k, v in bridge_start_values(sc).items():
+        node.add_start_value(br, k, _fmt(v))
+    for n in OUTS[:2]:
+        node.add_output(veh, n, n)
+    for n in OUTS[2:]:
+        node.add_output(br, n, n)
+    asm = Assembly(fmu_directory=folder)
+    asm.root = node
+    asm.make_fmu()
+    return folder / name
+
+
+@pytest.fixture(scope="module")
+def containers(seed_fmus, tmp_path_factory):
+    """Container FMUs of car + bridge (links by matching names, values and rates):
+    parallel (Jacobi) and sequential (car first, Gauss-Seidel) scheduling."""
     sc, fmus = seed_fmus
     d = tmp_path_factory.mktemp("container")
-    veh, br = fmus["vehicle"].name, fmus["bridge"].name
-    shutil.copy(fmus["vehicle"], d / veh)
-    shutil.copy(fmus["bridge"], d / br)
-    out = {}
-    for mode, seq, h in (("jacobi", False, H), ("gauss-seidel", True, H),
-                         ("jacobi-2h", False, 2 * H)):
-        node = AssemblyNode(f"vbi_{mode}.fmu", step_size=h, auto_link=True, auto_input=False,
-                            auto_output=False, sequential=seq)
-        node.add_fmu(veh)
-        node.add_fmu(br)
-        for k, v in vehicle_start_values(sc).items():
-            node.add_start_value(veh, k, _fmt(v))
-        for k, v in bridge_start_values(sc).items():
-            node.add_start_value(br, k, _fmt(v))
-        for n in OUTS[:2]:
-            node.add_output(veh, n, n)
-        for n in OUTS[2:]:
-            node.add_output(br, n, n)
-        asm = Assembly(fmu_directory=d)
-        asm.root = node
-        asm.make_fmu()
-        out[mode] = d / node.name
+    out = {mode: make_container(sc, fmus, d, f"vbi_{mode}.fmu", h, seq)
+           for mode, seq, h in (("jacobi", False, H), ("gauss-seidel", True, H),
+                                ("jacobi-2h", False, 2 * H))}
     return sc, fmus, out
 
 

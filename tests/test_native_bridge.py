@@ -18,6 +18,7 @@ import mpmath as mp
 import numpy as np
 import pytest
 from fmu_helpers import Slave
+from mp_oracles import cosine_secular_modes_mp
 from native_helpers import (
     Pair,
     bridge_schedule,
@@ -79,21 +80,8 @@ def _exact_static(n, support, basis, L, rho, EI, x1, F, times):
     L, rho, EI, x1 = (mp.mpf(v) for v in (L, rho, EI, x1))
     k = range(1, n + 1)
     if basis == "cosine":
-        d = [(2 * mp.pi * i) ** 4 / 2 for i in k]
-        lamh, cols = [], []
-        for i in range(n):
-            lo, hi = (mp.mpf(0) if i == 0 else d[i - 1]), d[i]
-            for _ in range(200):
-                mid = (lo + hi) / 2
-                if mp.fsum(1 / (dk - mid) for dk in d) - 1 / (2 * mid) < 0:
-                    lo = mid
-                else:
-                    hi = mid
-            mu = (lo + hi) / 2
-            v = [1 / (dk - mu) for dk in d]
-            nrm = mp.sqrt(mp.fsum(x * x for x in v) / 2 + mp.fsum(v) ** 2)
-            lamh.append(2 * mu)
-            cols.append([x / nrm for x in v])
+        mus, cols = cosine_secular_modes_mp(n)
+        lamh = [2 * mu for mu in mus]
         a = [2 * mp.pi * i / L for i in k]
         phi = lambda x: [1 - mp.cos(ai * x) for ai in a]  # noqa: E731
         V = mp.matrix([[cols[j][i] for j in range(n)] for i in range(n)]) / mp.sqrt(rho * L)

@@ -11,6 +11,7 @@ import gc
 import mpmath as mp
 import numpy as np
 import pytest
+from mp_oracles import cosine_secular_modes_mp
 
 from vbfmu.physics.basis import cosine_secular_modes, make_basis
 from vbfmu.physics.bridge import Bridge, BridgeParams, generalized_eigh
@@ -72,21 +73,9 @@ def test_the_modal_map_is_accurate_for_soft_and_stiff_modes(zeta):
 def _oracle(n):
     """The secular equation solved by bisection in 50 digits."""
     with mp.workdps(50):
-        d = [(2 * mp.pi * k) ** 4 / 2 for k in range(1, n + 1)]
-        lam, cols = [], []
-        for i in range(n):
-            lo, hi = (mp.mpf(0) if i == 0 else d[i - 1]), d[i]
-            for _ in range(200):
-                mid = (lo + hi) / 2
-                if mp.fsum(1 / (dk - mid) for dk in d) - 1 / (2 * mid) < 0:
-                    lo = mid
-                else:
-                    hi = mid
-            v = [1 / (dk - (lo + hi) / 2) for dk in d]
-            nrm = mp.sqrt(mp.fsum(x * x for x in v) / 2 + mp.fsum(v) ** 2)
-            lam.append(float(lo + hi))
-            cols.append([float(x / nrm) for x in v])
-    return np.array(lam), np.array(cols).T
+        mus, cols = cosine_secular_modes_mp(n)
+        return (np.array([float(2 * mu) for mu in mus]),
+                np.array([[float(x) for x in c] for c in cols]).T)
 
 
 @pytest.mark.parametrize("n", [1, 3, 12, 50])

@@ -321,32 +321,11 @@ def test_fmucontainer_runs_the_native_fmus(seed_native, tmp_path):
     """fmu-manipulation-toolbox's container (a C++ FMI host) couples the native car and
     bridge like a plain fixed-step coupling of the same FMUs through fmpy."""
     from fmpy import simulate_fmu
-    from fmu_manipulation_toolbox.assembly import Assembly, AssemblyNode
-    from test_fmu_container import OUTS, H, T, _fixed_step, _fmt
-
-    from vbfmu.fmu import bridge_start_values, vehicle_start_values
+    from test_fmu_container import OUTS, H, T, _fixed_step, make_container
 
     sc, fmus = seed_native
-    veh, br = fmus["vehicle"].name, fmus["bridge"].name
-    shutil.copy(fmus["vehicle"], tmp_path / veh)
-    shutil.copy(fmus["bridge"], tmp_path / br)
-    node = AssemblyNode("vbi_native.fmu", step_size=H, auto_link=True, auto_input=False,
-                        auto_output=False, sequential=True)
-    node.add_fmu(veh)
-    node.add_fmu(br)
-    for k, v in vehicle_start_values(sc).items():
-        node.add_start_value(veh, k, _fmt(v))
-    for k, v in bridge_start_values(sc).items():
-        node.add_start_value(br, k, _fmt(v))
-    for n in OUTS[:2]:
-        node.add_output(veh, n, n)
-    for n in OUTS[2:]:
-        node.add_output(br, n, n)
-    asm = Assembly(fmu_directory=tmp_path)
-    asm.root = node
-    asm.make_fmu()
-    res = simulate_fmu(str(tmp_path / node.name), stop_time=T, step_size=H,
-                       output_interval=H)
+    container = make_container(sc, fmus, tmp_path, "vbi_native.fmu", H, sequential=True)
+    res = simulate_fmu(str(container), stop_time=T, step_size=H, output_interval=H)
     got = np.column_stack([res[n] for n in OUTS])[1:]
     ref = _fixed_step(sc, fmus, "gauss-seidel")
     scale = np.abs(ref).max(axis=0)
