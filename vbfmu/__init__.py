@@ -16,7 +16,7 @@ config/      experiment YAML schema (generated from the registries) and loader.
 scenario.py  an experiment as physics objects, time span and events.
 monolithic/  reference solver of the coupled system.
 cosim/       FMI co-simulation master on fmpy.
-fmu/         the FMU models and their build (pythonfmu).
+fmu/         the FMU models and their two backends: native C (generated) and pythonfmu.
 ssp/         the coupled system as an SSP file: export, read, run (docs/ssp.md).
 analysis/    modal analysis, FRF, comfort, sweeps, comparisons; halfcar/ the seed's
              Lagrange derivation; plots/ the figures; commands/ the CLI.
