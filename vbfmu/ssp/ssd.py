@@ -24,21 +24,22 @@ from .model import (
     SystemDescription,
 )
 from .ssv import parameter_set, read_parameter_set
-from .xml import FMU_TYPE, MASTER, NS, SSV_TYPE, VBFMU_NS, fmt, parse_bool, parse_root, q
+from .xml import (
+    BASE_UNITS,
+    FMU_TYPE,
+    MASTER,
+    NS,
+    SSV_TYPE,
+    VBFMU_NS,
+    fmt,
+    parse_bool,
+    parse_root,
+    q,
+    units_element,
+)
 
 #: ``type`` of the annotation with the step of a generic fixed-step master
 FIXED_STEP = "vbfmu.fixed-step"
-_BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
-
-def units_element(units: dict, prefix: str) -> etree._Element:
-    """``<prefix>:Units`` with one ``ssc:Unit`` per entry (name -> base-unit exponents)."""
-    ue = etree.Element(q(prefix, "Units"))
-    for name, exps in units.items():
-        u = etree.SubElement(ue, q("ssc", "Unit"), name=name)
-        etree.SubElement(u, q("ssc", "BaseUnit"),
-                         {k: str(int(exps[k])) for k in _BASE_UNITS if exps.get(k)})
-    return ue
 
 
 # -- writing ----------------------------------------------------------------------------
@@ -248,7 +249,7 @@ def parse_ssd(data: bytes) -> SystemDescription:
     for u in root.iterfind("ssd:Units/ssc:Unit", NS):
         bu = u.find("ssc:BaseUnit", NS)
         d.units[u.get("name")] = {k: int(v) for k, v in (bu.attrib.items() if bu is not None
-                                                            else ()) if k in _BASE_UNITS}
+                                                            else ()) if k in BASE_UNITS}
     de = root.find("ssd:DefaultExperiment", NS)
     if de is not None:
         d.start_time = float(de.get("startTime")) if de.get("startTime") else None

@@ -6,7 +6,7 @@ from __future__ import annotations
 from lxml import etree
 
 from .model import ParameterValue
-from .xml import NS, fmt, parse_bool, parse_root, q
+from .xml import NS, fmt, parse_bool, parse_root, q, units_element
 
 _TYPES = ("Real", "Integer", "Boolean", "String")
 
@@ -26,8 +26,6 @@ def parameter_set(name: str, values, units: dict | None = None) -> etree._Elemen
         etree.SubElement(p, q("ssv", v.type), attrs)
     used = sorted({v.unit for v in values if v.type == "Real" and v.unit})
     if used and units:
-        from .ssd import units_element
-
         root.append(units_element({u: units[u] for u in used}, "ssv"))
     return root
 

@@ -67,3 +67,20 @@ def parse_bool(text: str) -> bool:
     if t in ("false", "0"):
         return False
     raise ValueError(f"{text!r} is not a boolean (true, false, 1, 0)")
+
+
+#: the SI base units (and rad) an ``ssc:BaseUnit`` has exponents of
+BASE_UNITS = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def units_element(units: dict, prefix: str):
+    """``<prefix>:Units`` with one ``ssc:Unit`` per entry (name -> base-unit exponents),
+    for an SSD (``prefix`` ``"ssd"``) or a parameter set (``"ssv"``)."""
+    from lxml import etree
+
+    ue = etree.Element(q(prefix, "Units"))
+    for name, exps in units.items():
+        u = etree.SubElement(ue, q("ssc", "Unit"), name=name)
+        etree.SubElement(u, q("ssc", "BaseUnit"),
+                         {k: str(int(exps[k])) for k in BASE_UNITS if exps.get(k)})
+    return ue

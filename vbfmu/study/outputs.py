@@ -150,7 +150,8 @@ def write_outputs(spec, result, out_dir, plots: bool = True) -> list[Path]:
 
         paths.append(plot_vs_x(spec, s, d / "daf_vs_speed.png"))
         if len(spec.axes) == 2 and st.combine == "product":
-            p = plot_heatmap(spec, result.rows, d / "daf_heatmap.png")
+            p = plot_heatmap(spec, result.rows, d / "daf_heatmap.png",
+                             stat_columns(result.rows, spec.paths), x_axis(spec))
             if p is not None:
                 paths.append(p)
     return paths

@@ -111,17 +111,15 @@ def plot_vs_x(spec, summary: dict, path) -> Path:
     return Path(path)
 
 
-def plot_heatmap(spec, rows: list[dict], path, col: str | None = None) -> Path | None:
-    """Mean of ``col`` (default: the first DAF column) over a two-axis product grid, x
-    axis horizontal. Returns None when there is no such column."""
-    from .outputs import stat_columns, x_axis
-
-    cols = stat_columns(rows, spec.paths)
+def plot_heatmap(spec, rows: list[dict], path, cols: list[str], x: str,
+                 col: str | None = None) -> Path | None:
+    """Mean of ``col`` (default: the first DAF column of ``cols``, the response columns
+    with statistics) over a two-axis product grid, the axis ``x`` horizontal. Returns None
+    when there is no such column."""
     col = col or next((c for c in cols if c.startswith("DAF_")), cols[0] if cols else None)
     if col is None:
         return None
     plt = _plt()
-    x = x_axis(spec)
     y = next(p for p in spec.paths if p != x)
     xs = dict(spec.axes)[x]
     ys = dict(spec.axes)[y]
