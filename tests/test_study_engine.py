@@ -125,17 +125,24 @@ study:
 
 
 @pytest.mark.fmu
+@pytest.mark.parametrize("backend", ["pythonfmu", "native"])
 def test_cosim_study_reuses_its_fmus_and_agrees_with_the_monolithic_one(seed_fmus, fmu_dir,
-                                                                       tmp_path, capsys):
+                                                                       tmp_path, capsys,
+                                                                       backend):
     # the seed's car and bridge FMUs (rigid_2dof, clamped-clamped cosine n = 3, two
     # contacts): span, mass and stiffness are FMU parameters, so they are reused as built
+    from fmu_helpers import SEED_STEP
+
+    from vbfmu.fmu import ensure_fmus
+
+    ensure_fmus(seed_fmus[0], fmu_dir, step=SEED_STEP, backend=backend)
     exp = tmp_path / "cosim_study.yaml"
     exp.write_text(COSIM)
     mono = tmp_path / "mono"
     assert main(["study", str(exp), "--serial", "--out", str(mono), "--no-plots",
                  "--quiet"]) == 0
     cos = yaml.safe_load(COSIM)
-    cos["study"].update(solver="cosim", backend="pythonfmu")
+    cos["study"].update(solver="cosim", backend=backend)
     exp.write_text(yaml.safe_dump(cos))
     out = tmp_path / "cosim"
     built = {p: p.stat().st_mtime_ns for p in fmu_dir.glob("*.fmu")}
