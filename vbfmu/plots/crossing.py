@@ -184,7 +184,8 @@ def animate_crossing(result, scenario, path, frames: int = 60, nx: int = 201,
     canvas = fig.canvas
     canvas.draw()  # the static background once, then blit the moving artists per frame
     background = canvas.copy_from_bbox(fig.bbox)
-    images = []
+    images: list = []
+    palette = None
     for i in range(len(idx)):
         deck.set_data(x, W[i])
         wheels.set_data(XC[i], WC[i])
@@ -193,8 +194,12 @@ def animate_crossing(result, scenario, path, frames: int = 60, nx: int = 201,
         canvas.restore_region(background)
         for a in moving:
             ax.draw_artist(a)
-        rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3]).quantize(colors=64))
+        frame = Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3])
+        if palette is None:  # every frame has the same few colours: one palette for all
+            palette = frame.quantize(colors=64)
+            images.append(palette)
+        else:  # (a median cut per frame was 17x slower)
+            images.append(frame.quantize(palette=palette, dither=Image.Dither.NONE))
     plt.close(fig)
     images[0].save(str(path), save_all=True, append_images=images[1:],
                    duration=int(1000 / fps), loop=0, optimize=False)
