@@ -2,7 +2,18 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+from pathlib import Path
+
 import pytest
+
+# The native backend's compiled runtime objects (a cache, vbfmu.fmu.native.generate.
+# object_cache) go to one folder of the test sessions, not into the user's ~/.cache and
+# never into the per-run TMPDIR the CLI tests check is left empty (a machine whose HOME
+# cannot be written would fall back to the temp folder)
+os.environ.setdefault("VBFMU_CACHE_DIR", str(Path(tempfile.gettempdir()) /
+                                             f"vbfmu-test-cache-{os.getuid()}"))
 
 
 @pytest.fixture(scope="session")

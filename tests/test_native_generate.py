@@ -5,6 +5,7 @@ and it refuses a table its kernel does not know."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -167,3 +168,23 @@ def test_the_generator_refuses_a_table_its_kernel_does_not_know():
     shown = [v.name for v in variables if not v.name.startswith(("der_w", "der2_w"))]
     code = generate_model_c("m", "{g}", variables, unit, exposed=shown)
     assert '"der_w_1"' not in code and '"w_1"' in code
+
+
+def test_the_object_cache_is_a_user_cache_not_the_temp_folder(tmp_path, monkeypatch):
+    """VBFMU_CACHE_DIR first, then $XDG_CACHE_HOME/vbfmu, then ~/.cache/vbfmu; the temp
+    folder only when none can be written."""
+    import tempfile
+
+    from vbfmu.fmu.native.generate import object_cache
+
+    monkeypatch.setenv("VBFMU_CACHE_DIR", str(tmp_path / "mine"))
+    assert object_cache() == tmp_path / "mine" / "native-obj"
+    monkeypatch.delenv("VBFMU_CACHE_DIR")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert object_cache() == tmp_path / "xdg" / "vbfmu" / "native-obj"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    assert object_cache() == tmp_path / "home" / ".cache" / "vbfmu" / "native-obj"
+    (tmp_path / "file").write_text("x")
+    monkeypatch.setenv("HOME", str(tmp_path / "file"))   # ~/.cache cannot be made
+    assert object_cache().parent == Path(tempfile.gettempdir())
