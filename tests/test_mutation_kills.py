@@ -636,6 +636,29 @@ def test_every_input_polynomial_is_the_reference_history_of_its_samples(monkeypa
     assert len(seen) > 200 and max(seen) < 1e-9
 
 
+def test_an_impulse_just_after_the_start_is_applied():
+    """An impulse less than MERGE h after t_start (here 1e-10 s) is applied at the first
+    communication point, not lost: the velocities there jump by M^-1 S^T I, and the run
+    follows the monolithic solution (which applies it at 1e-10 s) afterwards."""
+    kw = {"time": {"t_end": 0.05},
+          "events": {"impulse": {"I0": 1200.0, "contact": "front", "t": 1e-10}}}
+    path = "experiments/seed_bridge_impulse.yaml"
+    co = vbfmu.simulate(path, backend="inprocess", **kw)
+    mono = vbfmu.simulate(path, solver="monolithic", **kw)
+    veh = co.scenario.vehicle
+    ud = np.column_stack([co[f"vehicle.{d}_dot"] for d in veh.dofs])
+    assert co.time[0] == co.time[1] == 0.0
+    kick = np.zeros(veh.nc)
+    kick[[c.name for c in veh.contacts].index("front")] = 1200.0
+    np.testing.assert_allclose(ud[1] - ud[0],
+                               np.linalg.solve(veh.M, veh.contact_selector().T @ kick),
+                               rtol=1e-9)
+    later = co.time >= 0.01
+    for d in veh.dofs:
+        a, b = co[f"vehicle.{d}_dot"][later], mono[f"vehicle.{d}_dot"][later]
+        assert np.max(np.abs(a - b)) < 1e-6 * np.max(np.abs(b)), d
+
+
 def test_a_vehicle_driving_onto_the_bridge_follows_the_monolithic_solution():
     """A vehicle starting 10 m before the bridge: each contact entering the span is an
     event (the inputs restart there); the co-simulation runs through both and agrees with

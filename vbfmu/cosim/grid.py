@@ -60,7 +60,9 @@ def communication_points(t0: float, t_end: float, h: float, events=(), outputs=(
     cand.append((float(t0), 0, 0, -1))
     cand.append((float(t_end), 0, 0, -1))
     for t, kind in events:
-        if t0 + eps < t < t_end - eps:
+        # an event within eps after t0 joins the t0 point (an impulse there is applied at
+        # the start rather than lost)
+        if t0 < t < t_end - eps:
             cand.append((float(t), 1, int(kind), -1))
     for t in stops:
         if t0 < t < t_end:
