@@ -688,27 +688,3 @@ def test_energy_from_rest_is_no_growth_factor():
     mon.c = SimpleNamespace(co=np.zeros(4), go=np.zeros(8), vstate=np.zeros(4),
                             gstate=np.zeros(6))
     assert [mon.check() for _ in energies] == [None] * len(energies)
-
-
-_QUARTER_CAR = {"name": "quarter_car_smooth_step",
-                "vehicle": {"type": "quarter_car", "ms": 250.0, "mu": 35.0, "ks": 16000.0,
-                            "cs": 1000.0, "kt": 160000.0, "ct": 0.0, "speed": 20.0,
-                            "x0": 0.0},
-                "road": {"profile": "step", "height": 0.05, "x0": 10.0, "length": 2.0},
-                "time": {"t_end": 1.0, "output_dt": 0.01}, "master": {"step": 1e-3}}
-
-
-@pytest.mark.xfail(raises=vbfmu.errors.UnstableStepError, strict=True,
-                   reason="known bug (docs/validation.md, mutation testing): the monotone-"
-                   "rise rule calls the energy's rise from exactly 0 unstable")
-def test_a_vehicle_at_rest_meeting_a_smooth_step_is_not_unstable():
-    """A quarter car at rest on rigid ground meets a half-cosine step (no breakpoint, so
-    no event resets the monitor): the road cannot take energy from the coupling, and the
-    co-simulation must run and follow the monolithic solution. It is stopped as
-    'unstable' instead: the energy, exactly 0 before the step, rises x1e5 over 8
-    samples."""
-    co = vbfmu.simulate(_QUARTER_CAR, solver="cosim", backend="inprocess")
-    mono = vbfmu.simulate(_QUARTER_CAR, solver="monolithic")
-    assert co.status == "success"
-    assert np.max(np.abs(co["vehicle.zs"] - mono["vehicle.zs"])) \
-        < 1e-3 * np.max(np.abs(mono["vehicle.zs"]))

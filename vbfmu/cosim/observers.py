@@ -92,6 +92,50 @@ class Recorder(Observer):
         self.filled = max(self.filled, max(outs))
 
 
+#: a rise is measured from at least this fraction of the run's energy scale
+FLOOR = 1e-3
+#: an energy above this multiple of the run's energy scale is unstable
+CEILING = 1e4
+
+
+def energy_scale(scenario) -> float:
+    """An energy [J] the run's excitation can give the coupled system, the floor of the
+    stability rules: the initial state's energy, the static loads' (the vehicle's springs
+    on rigid ground, the bridge's under the whole load at mid-span), the road's
+    (``1/2 k_j max|r|^2`` along each contact's path) and the impulse's
+    (``1/2 I0^2 (S M^-1 S^T)_jj``). Zero for a run with no excitation at all."""
+    from ..physics.statics import static_coordinates
+
+    veh = scenario.vehicle
+    E = 0.0
+    P = veh.static_loads(scenario.gravity)
+    if veh.nv:
+        S, k = veh.contact_selector(), veh.k_tire
+        u0, ud0 = scenario.u0, scenario.ud0
+        r0 = np.zeros(veh.nc)
+        if scenario.road is not None:
+            x0 = scenario.contact_positions(scenario.t_start)
+            r0 = np.asarray(scenario.road.elevation(x0), dtype=float).reshape(veh.nc)
+        E += 0.5 * (ud0 @ veh.M @ ud0 + u0 @ veh.K @ u0)
+        E += 0.5 * float(np.sum(k * (S @ u0 - r0) ** 2))
+        _, _, Kt = veh.rigid_ground_matrices()
+        f = (veh.gravity_load if scenario.gravity else 0.0) - S.T @ veh.preloads()
+        E += 0.5 * float(f @ np.linalg.solve(Kt, f))
+        if scenario.road is not None:
+            x = scenario.contact_positions(scenario.t_out).reshape(-1, veh.nc)
+            r = np.asarray(scenario.road.elevation(x), dtype=float).reshape(-1, veh.nc)
+            E += 0.5 * float(np.sum(k * np.max(np.abs(r), axis=0) ** 2))
+        if scenario.impulse is not None:
+            j = scenario.impulse.contact
+            G = S @ np.linalg.solve(veh.M, S.T)
+            E += 0.5 * scenario.impulse.I0 ** 2 * float(G[j, j])
+    br = scenario.bridge
+    if br is not None and np.any(P):
+        q = static_coordinates(br, np.full((1, veh.nc), 0.5 * br.params.L), P)[0]
+        E += 0.5 * float(q @ br.K @ q)
+    return float(E) if np.isfinite(E) else 0.0
+
+
 class StabilityMonitor(Observer):
     """Mechanical energy of the coupled system from the units' outputs, sampled every
     ``window`` steps, and the rules that call a run unstable.
@@ -103,7 +147,15 @@ class StabilityMonitor(Observer):
 
     * non-finite outputs or energy;
     * a monotone rise by more than 1e3 over the last 8 samples;
-    * a rise above 1e6 times the largest energy before the last 64 samples.
+    * a rise above 1e6 times the largest energy before the last 64 samples;
+    * an energy above ``CEILING`` (1e4) times :func:`energy_scale`: amplitudes a hundred
+      times what the excitation can produce (an oscillating growth too short for the
+      rules above: a coarse step over a few dozen steps).
+
+    A rise is measured from at least ``FLOOR`` (1e-3) of :func:`energy_scale`, what the
+    run's excitation can put in (initial state, static loads, road, impulse): a system at
+    rest that meets its excitation (a smooth step of the road: energy from exactly 0)
+    rises by any factor from its first samples, and that is not instability.
 
     A breach raises :class:`~vbfmu.errors.UnstableStepError` (the run gives no result).
     """
@@ -117,6 +169,8 @@ class StabilityMonitor(Observer):
         br = scenario.bridge
         self.Mb = br.M if br is not None else None
         self.Kb = br.K if br is not None else None
+        self.scale = energy_scale(scenario)
+        self.floor = FLOOR * self.scale
         self.reset()
 
     def reset(self):
@@ -156,15 +210,19 @@ class StabilityMonitor(Observer):
             return "outputs became non-finite (NaN or inf)"
         s = self.samples
         s.append(E)
+        if self.scale > 0 and E > CEILING * self.scale:
+            return (f"energy {E:.3g} J, x{E / self.scale:.3g} what the excitation can put "
+                    f"in ({self.scale:.3g} J)")
         if len(s) > 9:
             last = s[-9:]
-            if last[0] > 0 and all(b > a for a, b in zip(last[:-1], last[1:], strict=True)) \
-                    and last[-1] > 1e3 * last[0]:
-                return (f"energy rose monotonically by x{last[-1] / last[0]:.3g} "
+            base = max(last[0], self.floor)
+            if base > 0 and all(b > a for a, b in zip(last[:-1], last[1:], strict=True)) \
+                    and last[-1] > 1e3 * base:
+                return (f"energy rose monotonically by x{last[-1] / base:.3g} "
                         f"in {8 * self.window} steps")
         # max(s[:-64]) >= s[-65]: only a rise past 1e6 s[-65] needs the (O(len)) max
-        if len(s) > 65 and not E <= 1e6 * s[-65]:
-            before = max(s[:-64])
+        if len(s) > 65 and not E <= 1e6 * max(s[-65], self.floor):
+            before = max(max(s[:-64]), self.floor)
             if before > 0 and E > 1e6 * before:
                 return f"energy grew x{E / before:.3g} in {64 * self.window} steps"
         if len(s) > 1000:
