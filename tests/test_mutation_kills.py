@@ -417,11 +417,16 @@ def test_the_samples_just_before_and_after_an_impulse():
                                rtol=1e-9)
 
 
-def test_the_energy_rise_message_gives_the_ratio_whatever_the_scale():
+def test_the_energy_rise_message_gives_the_ratio_whatever_the_scale(monkeypatch):
     """'energy rose monotonically by x<last / first>': the factor is a ratio, the same
-    for an energy of 2.5 kJ as of 1 J."""
+    for an energy of 2.5 kJ as of 1 J. (The ceiling rule, 1e4 times the run's energy
+    scale, would stop these energies first; it is tested in test_cosim_stability.py and
+    left out here.)"""
+    import vbfmu.cosim.observers as observers
     from vbfmu.cosim.observers import StabilityMonitor
     from vbfmu.scenario import build_scenario
+
+    monkeypatch.setattr(observers, "CEILING", float("inf"))
 
     sc = build_scenario(vbfmu.load_experiment(SEED))
     mon = StabilityMonitor(sc, None, window=4)
