@@ -131,6 +131,12 @@ def output_grid(t0: float, t1: float, dt: float) -> np.ndarray:
     return t
 
 
+def event_sample_tol(t) -> float:
+    """How close [s] a grid time must be to an event to be that event's after-sample
+    (:func:`with_event_samples`; the monolithic solver puts it after the event)."""
+    return 1e-9 * max(1.0, float(np.abs(np.asarray(t, dtype=float)).max(initial=1.0)))
+
+
 def with_event_samples(t, events):
     """The grid ``t`` with a sample just before and just after every event time.
 
@@ -139,10 +145,12 @@ def with_event_samples(t, events):
     t_out : ndarray
         Sorted times; each event time appears twice (before, after).
     kind : ndarray of int
-        0 grid sample, -1 before an event, +1 after an event off the grid.
+        0 grid sample, -1 before an event, +1 after an event off the grid. A grid sample
+        within :func:`event_sample_tol` of an event is its after-sample (the before-sample
+        gets the grid sample's time).
     """
     t = np.asarray(t, dtype=float)
-    tol = 1e-9 * max(1.0, float(np.abs(t).max(initial=1.0)))
+    tol = event_sample_tol(t)
     times, kinds = list(t), [0] * t.size
     for e in events:
         on_grid = np.abs(t - e) <= tol

@@ -22,6 +22,7 @@ from ..channels import make_channels
 from ..physics.contact import on_span
 from ..physics.coupled import ModalSystem
 from ..results import SimulationResult
+from ..scenario import event_sample_tol
 from .settings import MonolithicSettings, method_class
 
 
@@ -86,6 +87,7 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
     N = system.N
     t_out = np.asarray(scenario.t_out, dtype=float)
     kinds = scenario.out_event
+    etol = event_sample_tol(t_out)
     Z = np.full((t_out.size, 2 * N), np.nan)
     n = system.n
     z = system.state(np.zeros(n), np.zeros(n), scenario.u0, scenario.ud0)
@@ -110,13 +112,19 @@ def integrate(scenario, settings: MonolithicSettings | None = None, *, rtol=None
             jac = system.jacobian_factory(on) if method in ("Radau", "LSODA") else None
             # output samples of this stretch: [ta, tb), the sample just before the event at
             # tb, and tb itself on the last stretch; a sample within rounding of ta or tb
-            # is at ta or tb (the state there, no integration to it)
+            # is at ta or tb (the state there, no integration to it). A grid time within
+            # etol of an event is that event's after-sample (scenario.with_event_samples),
+            # on whichever side of the event it lies: it starts the next stretch
             tol = 1e-12 * max(1.0, abs(tb))
-            hi = int(np.searchsorted(t_out, tb + tol if last else tb - tol, side="right"))
-            if not last and hi < t_out.size and kinds[hi] == -1 and abs(t_out[hi] - tb) <= tol:
-                hi += 1
+            if last:
+                hi = int(np.searchsorted(t_out, tb + tol, side="right"))
+            else:
+                hi = int(np.searchsorted(t_out, tb - etol, side="right"))
+                while hi < t_out.size and kinds[hi] == -1 and abs(t_out[hi] - tb) <= etol:
+                    hi += 1
             idx = np.arange(filled, hi)
-            at_start = idx[np.abs(t_out[idx] - ta) <= tol] if idx.size else idx
+            near = etol if iseg else 1e-12 * max(1.0, abs(ta))
+            at_start = idx[np.abs(t_out[idx] - ta) <= near] if idx.size else idx
             if at_start.size:
                 Z[at_start] = z
                 idx = idx[at_start.size:]
