@@ -14,9 +14,9 @@ from pydantic import AfterValidator, Field, create_model, model_validator
 
 from ..cosim.settings import MasterSettings
 from ..fmu.settings import FmuSettings
-from ..monolithic.settings import MethodName, MonolithicSettings
+from ..monolithic.settings import MonolithicSettings
 from .bridge import BridgeConfig
-from .common import Finite, NonNegative, Positive, Strict
+from .common import CrossingRuns, Finite, NonNegative, Positive, Strict
 from .roads import (
     CsvRoadConfig,
     FlatRoadConfig,
@@ -85,7 +85,7 @@ class FrequencyResponseConfig(Strict):
         return self
 
 
-class SweepConfig(Strict):
+class SweepConfig(CrossingRuns):
     """Speed sweep with dynamic amplification factors (``vbfmu sweep``, vbfmu.analysis.sweep).
 
     Each speed is one monolithic run with the end time derived from the speed: ``window``
@@ -99,20 +99,6 @@ class SweepConfig(Strict):
         default_factory=lambda: ["w_mid", "w_contact", "contact_force"], min_length=1,
         description="DAFs to report: mid-span deflection, deflection under the contacts, "
                     "contact force / static weight")
-    window: Literal["on_span", "exit"] = "on_span"
-    free_vibration: NonNegative = Field(0.0, description="extra time after the window, "
-                                        "in fundamental periods 1/f1 of the bridge [-]")
-    points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
-                                   "shortest natural period (bridge model, vehicle)")
-    method: MethodName = Field("LSODA", description="integration method (as monolithic.method)")
-    rtol: Positive = Field(1e-8, lt=1.0)
-    atol: Positive = Field(1e-12)
-
-    @model_validator(mode="after")
-    def _unique(self):
-        if len(set(self.responses)) != len(self.responses):
-            raise ValueError("responses must not repeat")
-        return self
 
 
 class OptionsConfig(Strict):

@@ -16,8 +16,7 @@ from typing import Literal
 
 from pydantic import Field, model_validator
 
-from ..monolithic.settings import MethodName
-from .common import Finite, NonNegative, Positive, Strict
+from .common import CrossingRuns, Finite, Strict
 
 #: response group -> what it adds to a run's row
 RESPONSES = {
@@ -153,7 +152,7 @@ class AxisConfig(Strict):
         return [float(x) for x in v]
 
 
-class StudyConfig(Strict):
+class StudyConfig(CrossingRuns):
     """Runs over axes of experiment keys, with the responses kept per run.
 
     Each run is one crossing of the bridge (the vehicle must load it: ``options.gravity``
@@ -174,14 +173,6 @@ class StudyConfig(Strict):
     backend: str | None = Field(None, min_length=1, description="FMU backend of the "
                                 "co-simulation (default: the experiment's fmu.backend)")
     window: Literal["on_span", "exit"] = "exit"
-    free_vibration: NonNegative = Field(0.0, description="extra time after the window, "
-                                        "in fundamental periods 1/f1 of the bridge [-]")
-    points_per_period: int = Field(50, ge=8, le=100_000, description="output samples per "
-                                   "shortest natural period (bridge model, vehicle)")
-    method: MethodName = Field("LSODA", description="integration method "
-                               "(vbfmu.monolithic.settings.METHODS)")
-    rtol: Positive = Field(1e-8, lt=1.0)
-    atol: Positive = Field(1e-12)
     batch_size: int | None = Field(None, ge=1, le=100_000, description="runs per task "
                                    "(default: chosen from the number of runs and workers)")
     retries: int = Field(3, ge=0, le=100, description="times a run whose worker died is "
@@ -190,8 +181,6 @@ class StudyConfig(Strict):
 
     @model_validator(mode="after")
     def _check(self):
-        if len(set(self.responses)) != len(self.responses):
-            raise ValueError("responses must not repeat")
         if self.combine == "zip":
             sizes = {p: len(a.values()) for p, a in self.axes.items()}
             if len(set(sizes.values())) > 1:

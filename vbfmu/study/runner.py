@@ -75,15 +75,14 @@ def variant(exp, assignments: dict):
 def _with_sweep(exp, speed: float | None = None):
     """``exp`` with a ``sweep`` section holding its study's run settings (the window,
     sampling and solver settings :mod:`vbfmu.analysis.sweep` reads)."""
+    from ..config.common import CrossingRuns
     from ..config.experiment import Grid, SweepConfig
 
     st = exp.study
     groups = [g for g in st.responses if g in _SWEEP_GROUPS] or ["w_mid"]
     v = float(exp.vehicle.speed if speed is None else speed)
-    sw = SweepConfig(speeds=Grid(points=[v]), responses=groups, window=st.window,
-                     free_vibration=st.free_vibration,
-                     points_per_period=st.points_per_period, method=st.method,
-                     rtol=st.rtol, atol=st.atol)
+    shared = {k: getattr(st, k) for k in CrossingRuns.model_fields}
+    sw = SweepConfig(speeds=Grid(points=[v]), responses=groups, **shared)
     return exp.model_copy(update={"sweep": sw})
 
 
