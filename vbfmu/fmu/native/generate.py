@@ -587,16 +587,24 @@ def exported_symbols(so: Path) -> list[str]:
     return [line.split()[-1] for line in res.stdout.splitlines() if line.strip()]
 
 
+def _compile_and_link(cc: str, compile_flags, link_flags, src: Path, lib: Path,
+                      model_obj: str) -> Path:
+    """``lib``: the FMU's ``src/model.c`` compiled with ``cc`` and linked with the runtime
+    objects (cached per compiler and flags, :func:`_runtime_objects`)."""
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    objs = _runtime_objects(cc, compile_flags)
+    model_o = src.parent / model_obj
+    _run([cc, *compile_flags, f"-I{src}", "-c", "-o", str(model_o), str(src / "model.c")])
+    _run([cc, *link_flags, "-o", str(lib), *map(str, objs), str(model_o), "-lm"])
+    model_o.unlink()
+    return lib
+
+
 def compile_linux64(src: Path, model_identifier: str, out_dir: Path, cc: str = "gcc") -> Path:
     """Compile the FMU's sources into ``out_dir/<id>.so`` (runtime objects cached) and
     check that it exports only fmi2* symbols."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    so = out_dir / f"{model_identifier}.so"
-    objs = _runtime_objects(cc, GCC_COMPILE)
-    model_o = src.parent / ".model.o"
-    _run([cc, *GCC_COMPILE, f"-I{src}", "-c", "-o", str(model_o), str(src / "model.c")])
-    _run([cc, *GCC_LINK, "-o", str(so), *map(str, objs), str(model_o), "-lm"])
-    model_o.unlink()
+    so = _compile_and_link(cc, GCC_COMPILE, GCC_LINK, src,
+                           out_dir / f"{model_identifier}.so", ".model.o")
     if shutil.which("nm"):
         bad = [s for s in exported_symbols(so) if not s.startswith("fmi2")]
         if bad:
@@ -623,13 +631,8 @@ def dll_imports(dll: Path) -> list[str]:
 def compile_win64(src: Path, model_identifier: str, out_dir: Path) -> Path:
     """Cross-compile the FMU's sources into ``out_dir/<id>.dll`` (MinGW-w64) and check
     that it imports only system DLLs."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    dll = out_dir / f"{model_identifier}.dll"
-    objs = _runtime_objects(MINGW, MINGW_COMPILE)
-    model_o = src.parent / ".model.obj"
-    _run([MINGW, *MINGW_COMPILE, f"-I{src}", "-c", "-o", str(model_o), str(src / "model.c")])
-    _run([MINGW, *MINGW_LINK, "-o", str(dll), *map(str, objs), str(model_o), "-lm"])
-    model_o.unlink()
+    dll = _compile_and_link(MINGW, MINGW_COMPILE, MINGW_LINK, src,
+                            out_dir / f"{model_identifier}.dll", ".model.obj")
     bad = [d for d in dll_imports(dll) if not WIN_SYSTEM_DLLS.match(d)]
     if bad:
         raise NativeBuildError(f"{dll.name} imports non-system DLLs: {bad}")
